@@ -118,6 +118,38 @@ def test_analytic_pixels_match_sample_queries(renderer, hole_punch):
         assert plan.layers[2].hole is not None
 
 
+def _bilinear_upsample(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """GL's bilinear lookup at each output pixel centre, clamped to the edge texels."""
+    h, w = image.shape[:2]
+    x = np.clip((np.arange(size[0]) + 0.5) * w / size[0] - 0.5, 0, w - 1)
+    y = np.clip((np.arange(size[1]) + 0.5) * h / size[1] - 0.5, 0, h - 1)
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    fx, fy = (x - x0)[None, :, None], (y - y0)[:, None, None]
+    img = image.astype(np.float64)
+    top = img[y0][:, x0] * (1 - fx) + img[y0][:, x1] * fx
+    bottom = img[y1][:, x0] * (1 - fx) + img[y1][:, x1] * fx
+    return np.round(top * (1 - fy) + bottom * fy).astype(np.uint8)
+
+
+def test_outermost_layer_is_a_bilinear_upsample_of_its_render(gl, renderer):
+    """A coarse outermost layer reaches the display as GL's bilinear upsample of itself."""
+    config = FoveationConfig("coarse", (LayerSpec(0.0, 0.5, 0.0),))
+    plan = plan_layers(config, WINDOW, SIZE, (0.0, 0.0))
+    (layer,) = plan.layers
+    assert layer.render_size == (96, 80)
+    target = RenderTarget(gl, layer.render_size)
+    renderer.prepare_frame(0.0)
+    renderer.draw(target.framebuffer, View(POSE, WINDOW))
+    low = target.read()
+    target.release()
+    image, _ = _render_plan(renderer, plan)
+    expected = _bilinear_upsample(low, SIZE)
+    close = np.abs(image.astype(int) - expected.astype(int)).max(axis=2) <= 2
+    assert close.mean() >= 0.999
+    assert np.all(image[..., 3] == 255)
+
+
 def test_foveated_composite_is_close_but_coarser(renderer, reference):
     plan = plan_layers(PRESETS["thesis-3"], WINDOW, SIZE, (0.0, 0.0))
     image, account = _render_plan(renderer, plan)

@@ -14,7 +14,7 @@ from foveate.foveation.planner import LayerPlan, PlannedLayer
 from foveate.geometry import EyePose, PixelRect, View
 from foveate.gpu.queries import PassQueries
 from foveate.gpu.targets import RenderTarget
-from foveate.render.renderer import DrawStats, SceneRenderer
+from foveate.render.renderer import DrawStats, GBuffer, SceneRenderer, ViewPass
 from foveate.render.shaders import shader_source
 from foveate.render.temporal import TemporalResolver, jitter_offset, jittered_window
 
@@ -35,6 +35,17 @@ class LayerDraw:
     stats: DrawStats
 
 
+@dataclass(frozen=True)
+class _LayerJob:
+    """One layer of one eye's frame, as drawn: its targets and its view pass."""
+
+    index: int
+    target: RenderTarget
+    gbuffer: GBuffer
+    view_pass: ViewPass
+    jitter: tuple[float, float] | None  # sub-pixel offset when temporally accumulated
+
+
 class LayeredRenderer:
     """Draws layer plans for one or more eyes and composites each into a display image."""
 
@@ -43,6 +54,8 @@ class LayeredRenderer:
         self.ctx: moderngl.Context = renderer.ctx
         self.near, self.far = near, far
         self._layer_targets: dict[tuple[str, int], RenderTarget] = {}
+        # Each layer has a G-buffer of its own, so that all geometry can go first.
+        self._gbuffers: dict[tuple, GBuffer] = {}
         self._outputs: dict[str, RenderTarget] = {}
         vertex = shader_source("viewport.vert")
         self._composite = self.ctx.program(
@@ -52,6 +65,11 @@ class LayeredRenderer:
             vertex_shader=vertex, fragment_shader=shader_source("overlay.frag")
         )
         self._composite_vao = self.ctx.vertex_array(self._composite, [])
+        self._upsample = self.ctx.program(
+            vertex_shader=shader_source("upsample.vert"),
+            fragment_shader=shader_source("upsample.frag"),
+        )
+        self._upsample_vao = self.ctx.vertex_array(self._upsample, [])
         # Created for the first plan with ``temporal_aa``: jitter and accumulate the layers
         # below full scale (see foveate.render.temporal). Histories are per config and eye.
         self._temporal: TemporalResolver | None = None
@@ -64,7 +82,7 @@ class LayeredRenderer:
         """The display-resolution composite of ``eye`` from the last ``render``."""
         return self._outputs[eye]
 
-    def _target(self, key: tuple[str, int], size: tuple[int, int]) -> RenderTarget:
+    def _target(self, key: tuple, size: tuple[int, int]) -> RenderTarget:
         """A reusable target at least ``size`` big; layers draw into its bottom-left corner."""
         target = self._layer_targets.get(key)
         if target is None or target.size[0] < size[0] or target.size[1] < size[1]:
@@ -98,7 +116,6 @@ class LayeredRenderer:
         Pass names: ``{eye}.{layer}.geometry`` and ``{eye}.{layer}`` per layer (the
         second one's sample count is the layer's shaded pixels), then ``{eye}.composite``.
         """
-        draws = []
         sequence = (plan.config_name, eye)
         frame = self._frames[sequence] = self._frames.get(sequence, -1) + 1
         if plan.temporal_aa and self._temporal is None:
@@ -106,48 +123,47 @@ class LayeredRenderer:
         # A single full-resolution layer is the display image itself: drawn straight into
         # the output, with nothing to upsample or blend.
         direct = len(plan.layers) == 1 and plan.layers[0].render_size == plan.display_size
+        jobs = []
         for index, layer in enumerate(plan.layers):
-            key = (eye, index)
-            history_key = (plan.config_name, eye, index)
             if layer.empty:
                 if self._temporal is not None:
-                    self._temporal.forget(history_key)
+                    self._temporal.forget((plan.config_name, eye, index))
                 continue
             if direct:
-                target = self._output_target(eye, plan.display_size)
-            else:
+                key, target = (eye, "output"), self._output_target(eye, plan.display_size)
+            elif index == len(plan.layers) - 1:
+                # The outermost layer's size is fixed per config: a target exactly that
+                # size lets the compositor upsample it without clamping its coordinates.
+                key = (eye, "outermost", layer.render_size)
                 target = self._target(key, layer.render_size)
-            rw, rh = layer.render_size
-            top = target.size[1] - rh
-            hole = None
-            if layer.hole is not None:
-                hole = PixelRect(
-                    layer.hole.x, top + layer.hole.y, layer.hole.width, layer.hole.height
-                )
-            accumulate = plan.temporal_aa and layer.spec.scale < 1.0
-            jitter = jitter_offset(frame) if accumulate else (0.0, 0.0)
-            window = jittered_window(layer.window, layer.render_size, jitter)
-            stats = self.renderer.draw(
-                target.framebuffer,
-                View(pose, window, self.near, self.far),
-                viewport=PixelRect(0, top, rw, rh),
-                hole=hole,
-                queries=queries,
-                pass_name=f"{eye}.{layer.name}",
-            )
-            self._sources[key] = target
-            if accumulate:
-                self._sources[key] = self._temporal.resolve(
-                    history_key,
-                    target,
-                    self.renderer.view_depth,
+            else:
+                key = (eye, index)
+                target = self._target(key, layer.render_size)
+            jobs.append(self._layer_job(plan, pose, eye, index, target, key, frame))
+        # Every layer's geometry first, outermost (the most work) first, then the lighting:
+        # a layer's geometry pass never waits for another layer's lighting, so the CPU
+        # work of submitting geometry overlaps the rasterisation of the layers before it.
+        stats = {}
+        for job in reversed(jobs):
+            stats[job.index] = self.renderer.draw_geometry(job.gbuffer, job.view_pass, queries)
+        draws = []
+        for job in reversed(jobs):
+            layer = plan.layers[job.index]
+            self.renderer.shade(job.gbuffer, job.target.framebuffer, job.view_pass, queries)
+            self._sources[(eye, job.index)] = job.target
+            if job.jitter is not None:
+                self._sources[(eye, job.index)] = self._temporal.resolve(
+                    (plan.config_name, eye, job.index),
+                    job.target,
+                    job.gbuffer.view_depth,
                     pose,
                     layer.window,
                     layer.render_size,
-                    jitter,
+                    job.jitter,
                     layer.spec.scale,
                 )
-            draws.append(LayerDraw(layer, stats))
+            draws.append(LayerDraw(layer, stats[job.index]))
+        draws.reverse()
         output = self._output_target(eye, plan.display_size)
         with queries.measure(f"{eye}.composite") if queries is not None else nullcontext():
             if not direct:
@@ -155,6 +171,44 @@ class LayeredRenderer:
             if overlay:
                 self._draw_overlay(plan, output)
         return tuple(draws)
+
+    def _layer_job(
+        self,
+        plan: LayerPlan,
+        pose: EyePose,
+        eye: str,
+        index: int,
+        target: RenderTarget,
+        key: tuple,
+        frame: int,
+    ) -> _LayerJob:
+        """Where and how layer ``index`` of ``plan`` is drawn this frame."""
+        layer = plan.layers[index]
+        rw, rh = layer.render_size
+        top = target.size[1] - rh
+        hole = None
+        if layer.hole is not None:
+            hole = PixelRect(layer.hole.x, top + layer.hole.y, layer.hole.width, layer.hole.height)
+        accumulate = plan.temporal_aa and layer.spec.scale < 1.0
+        jitter = jitter_offset(frame) if accumulate else None
+        window = jittered_window(layer.window, layer.render_size, jitter or (0.0, 0.0))
+        gbuffer = self._gbuffers.get(key)
+        if gbuffer is None or gbuffer.size != target.size:
+            if gbuffer is not None:
+                gbuffer.release()
+            gbuffer = self._gbuffers[key] = self.renderer.gbuffer(target.size)
+        return _LayerJob(
+            index=index,
+            target=target,
+            gbuffer=gbuffer,
+            view_pass=ViewPass(
+                View(pose, window, self.near, self.far),
+                PixelRect(0, top, rw, rh),
+                hole,
+                f"{eye}.{layer.name}",
+            ),
+            jitter=jitter,
+        )
 
     def _composite_layers(self, plan: LayerPlan, eye: str, output: RenderTarget) -> None:
         ctx = self.ctx
@@ -177,6 +231,15 @@ class LayeredRenderer:
             target = self._sources[(eye, index)]
             viewport = (layer.rect.x, height - layer.rect.y1, layer.rect.width, layer.rect.height)
             output.framebuffer.viewport = viewport
+            target.color.use(location=0)
+            if index == len(plan.layers) - 1:
+                # The outermost layer covers everything opaquely: no blending, and its
+                # source is exactly its render size, so a plain bilinear lookup will do.
+                ctx.disable(moderngl.BLEND)
+                self._upsample["u_layer"].value = 0
+                self._upsample_vao.render(moderngl.TRIANGLES, vertices=3)
+                continue
+            ctx.enable(moderngl.BLEND)
             program["u_viewport"].value = tuple(float(v) for v in viewport)
             program["u_uv_scale"].value = (
                 layer.render_size[0] / target.size[0],
@@ -185,14 +248,7 @@ class LayeredRenderer:
             program["u_texel"].value = (1.0 / target.size[0], 1.0 / target.size[1])
             program["u_blend_px"].value = float(layer.blend_px)
             program["u_blend_edges"].value = tuple(float(e) for e in layer.blend_edges)
-            target.color.use(location=0)
             program["u_layer"].value = 0
-            # The outermost layer covers everything opaquely: no need to read back what
-            # is under it, which blending would.
-            if index == len(plan.layers) - 1:
-                ctx.disable(moderngl.BLEND)
-            else:
-                ctx.enable(moderngl.BLEND)
             self._composite_vao.render(moderngl.TRIANGLES, vertices=3)
         ctx.disable(moderngl.BLEND)
         output.framebuffer.viewport = (0, 0, *plan.display_size)
@@ -232,7 +288,18 @@ class LayeredRenderer:
     def release(self) -> None:
         if self._temporal is not None:
             self._temporal.release()
-        for target in (*self._layer_targets.values(), *self._outputs.values()):
+        for target in (
+            *self._layer_targets.values(),
+            *self._outputs.values(),
+            *self._gbuffers.values(),
+        ):
             target.release()
-        for obj in (self._composite_vao, self._overlay_vao, self._composite, self._overlay):
+        for obj in (
+            self._composite_vao,
+            self._upsample_vao,
+            self._overlay_vao,
+            self._composite,
+            self._upsample,
+            self._overlay,
+        ):
             obj.release()

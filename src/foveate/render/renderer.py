@@ -42,8 +42,19 @@ _VERTEX_FORMAT = ("3f 3f 2f", "in_position", "in_normal", "in_uv")
 _INSTANCE_FORMAT = ("16f 9f 4f/i", "in_model", "in_normal_matrix", "in_tint")
 _INSTANCE_FLOATS = 29
 # The shading model id the G-buffer stores per pixel; 0 is the sky.
-_CLUSTER_TRIANGLES = 1024  # triangles per cull cluster of a big single mesh
+_CLUSTER_TRIANGLES = 256  # triangles per cull cluster of a big single mesh
 _SHADING_ID = {Shading.STANDARD: 1.0, Shading.WATER: 2.0, Shading.EMISSIVE: 3.0}
+
+
+@dataclass(frozen=True)
+class ViewPass:
+    """One view drawn into part of a target: its ``viewport`` and ``hole`` are top-left
+    pixel rects of the target (None: all of it; no hole), ``name`` names its passes."""
+
+    view: View
+    viewport: PixelRect | None = None
+    hole: PixelRect | None = None
+    name: str = "view"
 
 
 @dataclass(frozen=True)
@@ -78,6 +89,15 @@ def _union(
     x0, y0 = min(a[0], b[0]), min(a[1], b[1])
     x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
     return x0, y0, x1 - x0, y1 - y0
+
+
+def _gl_rect(rect: PixelRect, height: int) -> tuple[int, int, int, int]:
+    """A top-left pixel rect as GL's bottom-left (x, y, width, height) in a target ``height`` tall."""
+    return rect.x, height - rect.y1, rect.width, rect.height
+
+
+def _moved_down(rect: PixelRect, rows: int) -> PixelRect:
+    return PixelRect(rect.x, rect.y + rows, rect.width, rect.height)
 
 
 def _gl_matrix(m: np.ndarray) -> bytes:
@@ -260,7 +280,7 @@ class _GpuBatch:
             obj.release()
 
 
-class _GBuffer:
+class GBuffer:
     """Albedo/roughness, normal/shading model and view-depth targets, plus a depth buffer."""
 
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int]) -> None:
@@ -320,7 +340,7 @@ class SceneRenderer:
         self._depth_copy_vao = ctx.vertex_array(self.programs["depth_copy"], [])
         self._batches = [_GpuBatch(self, batch) for batch in scene.batches]
         self._gather_cull_bounds()
-        self._shared_gbuffer: _GBuffer | None = None
+        self._shared_gbuffer: GBuffer | None = None
 
         size = self.quality.shadow_map_size
         self._static_shadow = self._shadow_target(size)
@@ -351,8 +371,8 @@ class SceneRenderer:
             self._textures[key] = texture
         return self._textures[key]
 
-    def _gbuffer(self, size: tuple[int, int]) -> _GBuffer:
-        """The one G-buffer every view shares, grown to fit the largest target drawn.
+    def _shared(self, size: tuple[int, int]) -> GBuffer:
+        """The one G-buffer ``draw`` shares among views, grown to fit the largest target.
 
         It may be larger than a target: both are addressed from their bottom-left corner,
         so the lighting pass reads the texels under its own pixels.
@@ -362,7 +382,7 @@ class SceneRenderer:
             if current is not None:
                 size = (max(size[0], current.size[0]), max(size[1], current.size[1]))
                 current.release()
-            self._shared_gbuffer = current = _GBuffer(self.ctx, size)
+            self._shared_gbuffer = current = GBuffer(self.ctx, size)
         return current
 
     def _shadow_target(self, size: int) -> tuple[moderngl.Texture, moderngl.Framebuffer]:
@@ -455,13 +475,6 @@ class SceneRenderer:
     # -- frame ---------------------------------------------------------------------------
 
     @property
-    def view_depth(self) -> moderngl.Texture:
-        """The last drawn view's depth along the camera axis (0 for sky), bottom-left aligned."""
-        if self._shared_gbuffer is None:
-            raise RuntimeError("no view has been drawn yet")
-        return self._shared_gbuffer.view_depth
-
-    @property
     def shadow_map(self) -> moderngl.Texture:
         """The shadow map the lighting passes of this frame sample."""
         return (self._frame_shadow or self._static_shadow)[0]
@@ -550,6 +563,10 @@ class SceneRenderer:
         x1, y1 = np.minimum(np.ceil(texels.max(axis=0)).astype(int) + 4, size)
         return int(x0), int(y0), int(x1 - x0), int(y1 - y0)
 
+    def gbuffer(self, size: tuple[int, int]) -> GBuffer:
+        """A G-buffer of its own for a caller that draws several views before shading them."""
+        return GBuffer(self.ctx, size)
+
     def draw(
         self,
         framebuffer: moderngl.Framebuffer,
@@ -562,24 +579,43 @@ class SceneRenderer:
     ) -> DrawStats:
         """Draw ``view`` into ``framebuffer``'s colour (or its ``viewport``, top-left pixels).
 
-        ``hole`` (same coordinates) is left unshaded: nothing is drawn into the G-buffer
-        there and the lighting pass discards it. Inner foveation layers that cover it
-        completely use this to spare the outer layer's work. Passes measured:
-        ``{pass_name}.geometry`` (G-buffer) and ``{pass_name}`` (lighting; its sample
-        count is the number of pixels shaded).
+        ``draw_geometry`` then ``shade``, through the G-buffer the renderer shares among
+        the views it draws this way.
+        """
+        gbuffer = self._shared(framebuffer.size)
+        # The G-buffer may be taller than the target; both are bottom-left aligned.
+        rows_above = gbuffer.size[1] - framebuffer.size[1]
+        in_gbuffer = ViewPass(
+            view,
+            _moved_down(viewport or PixelRect(0, 0, *framebuffer.size), rows_above),
+            _moved_down(hole, rows_above) if hole is not None else None,
+            pass_name,
+        )
+        stats = self.draw_geometry(gbuffer, in_gbuffer, queries)
+        self.shade(gbuffer, framebuffer, ViewPass(view, viewport, hole, pass_name), queries)
+        return stats
+
+    def draw_geometry(
+        self, gbuffer: GBuffer, view_pass: ViewPass, queries: PassQueries | None = None
+    ) -> DrawStats:
+        """Record the surfaces the view sees in the pass's ``viewport`` of ``gbuffer``.
+
+        The ``hole`` is left out: nothing is drawn there, and ``shade`` leaves it unlit.
+        Inner foveation layers that cover it completely use this to spare the outer
+        layer's work. Measured as ``{name}.geometry``.
         """
         ctx = self.ctx
-        fw, fh = framebuffer.size
+        view, viewport, hole = view_pass.view, view_pass.viewport, view_pass.hole
+        fw, fh = gbuffer.size
         rect = viewport or PixelRect(0, 0, fw, fh)
-        gl_viewport = (rect.x, fh - rect.y1, rect.width, rect.height)
-        gbuffer = self._gbuffer((fw, fh))
+        gl_viewport = _gl_rect(rect, fh)
         geometry_fbo = gbuffer.framebuffer
         geometry_fbo.use()
         geometry_fbo.viewport = gl_viewport
         geometry_fbo.scissor = gl_viewport
         geometry_fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         if hole is not None and hole.area > 0:
-            geometry_fbo.scissor = (hole.x, fh - hole.y1, hole.width, hole.height)
+            geometry_fbo.scissor = _gl_rect(hole, fh)
             # Depth 0 keeps geometry out; shading model -1 makes the lighting pass discard.
             geometry_fbo.clear(0.0, 0.0, 0.0, -1.0, depth=0.0)
         geometry_fbo.scissor = None
@@ -601,7 +637,7 @@ class SceneRenderer:
         measured = queries.measure if queries is not None else (lambda _name: nullcontext())
 
         drawn_instances = drawn_triangles = 0
-        with measured(f"{pass_name}.geometry"):
+        with measured(f"{view_pass.name}.geometry"):
             ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             ctx.depth_func = "<"
             program = self.programs["gbuffer"]
@@ -620,28 +656,45 @@ class SceneRenderer:
                 )
                 drawn_instances += instances
                 drawn_triangles += triangles
-
-        with measured(pass_name):
-            framebuffer.use()
-            if hole is not None and hole.area > 0:
-                # Transparent black marks the unshaded hole for temporal accumulation.
-                framebuffer.scissor = (hole.x, fh - hole.y1, hole.width, hole.height)
-                framebuffer.clear(0.0, 0.0, 0.0, 0.0)
-                framebuffer.scissor = None
-            framebuffer.viewport = gl_viewport
-            ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-            self._set_view_uniforms(view, view_proj, gl_viewport)
-            gbuffer.albedo.use(location=0)
-            gbuffer.normal.use(location=1)
-            gbuffer.view_depth.use(location=2)
-            self.shadow_map.use(location=3)
-            self._lighting_vao.render(moderngl.TRIANGLES, vertices=3)
-
         return DrawStats(
             instances_drawn=drawn_instances,
             instances_culled=self.scene.instance_count - drawn_instances,
             triangles=drawn_triangles,
         )
+
+    def shade(
+        self,
+        gbuffer: GBuffer,
+        framebuffer: moderngl.Framebuffer,
+        view_pass: ViewPass,
+        queries: PassQueries | None = None,
+    ) -> None:
+        """Light what ``draw_geometry`` recorded of the pass into ``framebuffer``.
+
+        ``gbuffer`` is addressed like ``framebuffer``, from its bottom-left corner.
+        Measured as ``{name}``: its sample count is the number of pixels shaded.
+        """
+        ctx = self.ctx
+        view, viewport, hole = view_pass.view, view_pass.viewport, view_pass.hole
+        fh = framebuffer.size[1]
+        rect = viewport or PixelRect(0, 0, *framebuffer.size)
+        gl_viewport = _gl_rect(rect, fh)
+        measured = queries.measure if queries is not None else (lambda _name: nullcontext())
+        with measured(view_pass.name):
+            framebuffer.use()
+            if hole is not None and hole.area > 0:
+                # Transparent black marks the unshaded hole for temporal accumulation.
+                framebuffer.scissor = _gl_rect(hole, fh)
+                framebuffer.clear(0.0, 0.0, 0.0, 0.0)
+                framebuffer.scissor = None
+            framebuffer.viewport = gl_viewport
+            ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            self._set_view_uniforms(view, view.view_projection(), gl_viewport)
+            gbuffer.albedo.use(location=0)
+            gbuffer.normal.use(location=1)
+            gbuffer.view_depth.use(location=2)
+            self.shadow_map.use(location=3)
+            self._lighting_vao.render(moderngl.TRIANGLES, vertices=3)
 
     def _cull(
         self, view_proj: np.ndarray, hidden: View | None = None

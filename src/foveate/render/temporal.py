@@ -93,9 +93,9 @@ class TemporalResolver:
         bottom-left ``render_size`` pixels, as does the returned target's.
         """
         history = self._histories.get(key)
-        fits = history is not None and all(
-            h >= r for h, r in zip(history.targets[0].size, render_size, strict=True)
-        )
+        # A history has its layer target's size, so an outermost layer's resolved image,
+        # like its render, is exactly its render size (see LayeredRenderer's composite).
+        fits = history is not None and history.targets[0].size == current.size
         if history is None or not fits or history.scale != scale:
             self.forget(key)
             size = current.size
