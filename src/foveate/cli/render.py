@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
             if len(frames) > 1:
                 print(f" view {size[0]}x{size[1]}")
             for m in frame.passes:
-                print(f"  {m.name:<14} {m.gpu_ns / 1e6:8.2f} ms  {m.samples:>10,} samples")
+                samples = f"{m.samples:>10,} samples" if m.samples is not None else ""
+                print(f"  {m.name:<14} {m.gpu_ns / 1e6:8.2f} ms  {samples}".rstrip())
         total = sum(m.gpu_ns for f in frames for m in f.passes)
         print(f"  {'total':<14} {total / 1e6:8.2f} ms")
     return 0

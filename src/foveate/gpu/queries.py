@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Literal
 
@@ -15,11 +15,12 @@ Clock = Literal["gpu", "wall", "none"]
 
 @dataclass(frozen=True)
 class PassMeasurement:
-    """What one pass cost: elapsed nanoseconds and samples that passed the depth test."""
+    """What one pass cost: elapsed nanoseconds and samples that passed the depth test
+    (None where the pass was measured without counting them)."""
 
     name: str
     gpu_ns: int
-    samples: int
+    samples: int | None
 
 
 class PassQueries:
@@ -39,23 +40,32 @@ class PassQueries:
             raise ValueError(f"clock must be 'gpu', 'wall' or 'none', got {clock!r}")
         self._ctx = ctx
         self.clock = clock
-        self._pool: dict[str, moderngl.Query] = {}
+        self._pool: dict[str, moderngl.Query | None] = {}
+        self._counts_samples: dict[str, bool] = {}
         self._order: list[str] = []
         self._wall_ns: dict[str, int] = {}
 
     @contextmanager
-    def measure(self, name: str) -> Iterator[None]:
+    def measure(self, name: str, samples: bool = True) -> Iterator[None]:
+        """Measure what the GL commands issued in the block cost, as pass ``name``.
+
+        ``samples=False`` skips counting samples (the measurement reports None), for
+        passes whose count nobody reads: a software rasteriser counts per fragment.
+        """
         if name in self._order:
             raise ValueError(f"pass {name!r} measured twice in one frame")
-        query = self._pool.get(name)
-        if query is None:
-            query = self._ctx.query(samples=True, time=self.clock == "gpu")
-            self._pool[name] = query
+        if name not in self._pool:
+            timed = self.clock == "gpu"
+            self._pool[name] = (
+                self._ctx.query(samples=samples, time=timed) if samples or timed else None
+            )
+            self._counts_samples[name] = samples
+        query = self._pool[name]
         self._order.append(name)
         if self.clock == "wall":
             self._ctx.finish()
             start = time.perf_counter_ns()
-        with query:
+        with query if query is not None else nullcontext():
             yield
         if self.clock == "wall":
             self._ctx.finish()
@@ -66,13 +76,16 @@ class PassQueries:
             return self._wall_ns[name]
         return int(self._pool[name].elapsed) if self.clock == "gpu" else 0
 
+    def _samples(self, name: str) -> int | None:
+        return int(self._pool[name].samples) if self._counts_samples[name] else None
+
     def collect(self) -> tuple[PassMeasurement, ...]:
         """Results of the passes measured since the last collect, in submission order."""
         results = tuple(
             PassMeasurement(
                 name,
                 self._elapsed_ns(name),
-                int(self._pool[name].samples),
+                self._samples(name),
             )
             for name in self._order
         )

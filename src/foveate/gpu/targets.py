@@ -1,8 +1,10 @@
-"""Off-screen render targets: an RGBA8 colour texture and a depth texture, read back as numpy.
+"""Off-screen render targets: an RGBA8 colour texture, read back as numpy.
 
 There is no multisampling: the renderer shades deferred, one lighting evaluation per
 pixel, which is what makes a view's cost proportional to its pixels; anti-aliasing is
-the business of the compositor and temporal accumulation instead.
+the business of the compositor and temporal accumulation instead. Nor is there a depth
+attachment: depth lives in the renderer's G-buffer, and every pass that writes a target
+(lighting, composite, resolve) writes each of its pixels without a depth test.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 @dataclass(eq=False)
 class RenderTarget:
-    """A framebuffer with a linear-filtered RGBA8 colour texture and a depth texture."""
+    """A framebuffer with a linear-filtered RGBA8 colour texture."""
 
     ctx: moderngl.Context
     size: tuple[int, int]
@@ -30,8 +32,7 @@ class RenderTarget:
         self.color = self.ctx.texture(self.size, 4)
         self.color.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self.color.repeat_x = self.color.repeat_y = False
-        self.depth = self.ctx.depth_texture(self.size)
-        self.framebuffer = self.ctx.framebuffer([self.color], self.depth)
+        self.framebuffer = self.ctx.framebuffer([self.color])
 
     def read(self) -> np.ndarray:
         """The colour attachment as an (H, W, 4) uint8 image with row 0 at the top."""
@@ -40,5 +41,5 @@ class RenderTarget:
         return np.flipud(np.frombuffer(data, dtype=np.uint8).reshape(h, w, 4)).copy()
 
     def release(self) -> None:
-        for obj in (self.framebuffer, self.color, self.depth):
+        for obj in (self.framebuffer, self.color):
             obj.release()

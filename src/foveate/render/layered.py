@@ -165,7 +165,12 @@ class LayeredRenderer:
             draws.append(LayerDraw(layer, stats[job.index]))
         draws.reverse()
         output = self._output_target(eye, plan.display_size)
-        with queries.measure(f"{eye}.composite") if queries is not None else nullcontext():
+        measured = (
+            queries.measure(f"{eye}.composite", samples=False)
+            if queries is not None
+            else nullcontext()
+        )
+        with measured:
             if not direct:
                 self._composite_layers(plan, eye, output)
             if overlay:
@@ -214,6 +219,9 @@ class LayeredRenderer:
         ctx = self.ctx
         height = plan.display_size[1]
         output.framebuffer.use()
+        # The outermost layer covers every pixel; clearing first spares a tiled rasteriser
+        # loading the old ones.
+        output.framebuffer.clear(0.0, 0.0, 0.0, 1.0)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         # Colour is blended; alpha stays opaque (1 + anything clamps to 1).
         ctx.blend_func = (

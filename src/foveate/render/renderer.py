@@ -92,8 +92,12 @@ def _union(
 
 
 def _gl_rect(rect: PixelRect, height: int) -> tuple[int, int, int, int]:
-    """A top-left pixel rect as GL's bottom-left (x, y, width, height) in a target ``height`` tall."""
+    """A top-left pixel rect as GL's bottom-left (x, y, width, height) in a target this tall."""
     return rect.x, height - rect.y1, rect.width, rect.height
+
+
+def _unmeasured(_name: str, samples: bool = True) -> nullcontext:
+    return nullcontext()
 
 
 def _moved_down(rect: PixelRect, rows: int) -> PixelRect:
@@ -497,7 +501,7 @@ class SceneRenderer:
     def prepare_frame(self, time_s: float, queries: PassQueries | None = None) -> None:
         """View-independent work, once per frame: the sun's shadow map."""
         self._time_s = float(time_s)
-        with queries.measure("shadow") if queries is not None else nullcontext():
+        with queries.measure("shadow", samples=False) if queries is not None else nullcontext():
             if not self._static_shadow_ready:
                 self._draw_casters(self._static_shadow[1], dynamic=False)
                 self._static_shadow_ready = True
@@ -634,10 +638,9 @@ class SceneRenderer:
                 view.far,
             )
         visible = self._cull(view_proj, hidden)
-        measured = queries.measure if queries is not None else (lambda _name: nullcontext())
-
         drawn_instances = drawn_triangles = 0
-        with measured(f"{view_pass.name}.geometry"):
+        measured = queries.measure if queries is not None else _unmeasured
+        with measured(f"{view_pass.name}.geometry", samples=False):
             ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             ctx.depth_func = "<"
             program = self.programs["gbuffer"]
@@ -675,18 +678,19 @@ class SceneRenderer:
         Measured as ``{name}``: its sample count is the number of pixels shaded.
         """
         ctx = self.ctx
-        view, viewport, hole = view_pass.view, view_pass.viewport, view_pass.hole
+        view, viewport = view_pass.view, view_pass.viewport
         fh = framebuffer.size[1]
         rect = viewport or PixelRect(0, 0, *framebuffer.size)
         gl_viewport = _gl_rect(rect, fh)
-        measured = queries.measure if queries is not None else (lambda _name: nullcontext())
+        measured = queries.measure if queries is not None else _unmeasured
         with measured(view_pass.name):
             framebuffer.use()
-            if hole is not None and hole.area > 0:
-                # Transparent black marks the unshaded hole for temporal accumulation.
-                framebuffer.scissor = _gl_rect(hole, fh)
-                framebuffer.clear(0.0, 0.0, 0.0, 0.0)
-                framebuffer.scissor = None
+            # Cleared first, though lighting covers it: a tiled rasteriser (llvmpipe, mobile
+            # GPUs) then need not load the old pixels. Transparent black is left where the
+            # hole is, which marks it unshaded for temporal accumulation.
+            framebuffer.scissor = gl_viewport
+            framebuffer.clear(0.0, 0.0, 0.0, 0.0)
+            framebuffer.scissor = None
             framebuffer.viewport = gl_viewport
             ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._set_view_uniforms(view, view.view_projection(), gl_viewport)
