@@ -10,10 +10,11 @@ from foveate.geometry import (
     PixelRect,
     TangentWindow,
     View,
-    aabbs_in_frustum,
-    aabbs_inside_frustum,
     angle_between_deg,
     angles_to_tangent,
+    box_centres_and_halves,
+    boxes_in_frustum,
+    boxes_inside_frustum,
     direction_to_tangent,
     frustum_planes,
     look_at,
@@ -167,7 +168,7 @@ def test_frustum_planes_and_aabb_culling():
     assert planes @ p == pytest.approx([10 / math.sqrt(2)] * 4 + [9.0, 90.0])
     mins = np.array([[-1, -1, -11], [20, -1, -11], [-1, -1, 5], [9.5, -1, -11], [-1, -1, -120]])
     maxs = mins + 2.0
-    assert aabbs_in_frustum(planes, mins, maxs).tolist() == [True, False, False, True, False]
+    assert boxes_in_frustum(planes, *box_centres_and_halves(mins, maxs)).tolist() == [True, False, False, True, False]
 
 
 def test_transform_aabbs_rotated_box():
@@ -193,6 +194,6 @@ def test_boxes_wholly_inside_a_frustum():
     planes = frustum_planes(view.view_projection())
     mins = np.array([[-1, -1, -11], [8.5, -1, -11], [20, -1, -11]])
     maxs = mins + 2.0
-    assert aabbs_inside_frustum(planes, mins, maxs).tolist() == [True, False, False]
+    assert boxes_inside_frustum(planes, *box_centres_and_halves(mins, maxs)).tolist() == [True, False, False]
     # A box straddling a side plane is in the frustum but not inside it.
-    assert aabbs_in_frustum(planes, mins, maxs).tolist() == [True, True, False]
+    assert boxes_in_frustum(planes, *box_centres_and_halves(mins, maxs)).tolist() == [True, True, False]

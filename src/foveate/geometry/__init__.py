@@ -1,8 +1,9 @@
 """Angles, tangent windows, NDC and pixels; poses, off-axis projections, frusta and culling."""
 
 from foveate.geometry.culling import (
-    aabbs_in_frustum,
-    aabbs_inside_frustum,
+    box_centres_and_halves,
+    boxes_in_frustum,
+    boxes_inside_frustum,
     frustum_planes,
     transform_aabbs,
 )
@@ -41,8 +42,9 @@ __all__ = [
     "PixelRect",
     "View",
     "TangentWindow",
-    "aabbs_in_frustum",
-    "aabbs_inside_frustum",
+    "box_centres_and_halves",
+    "boxes_in_frustum",
+    "boxes_inside_frustum",
     "angle_between_deg",
     "angles_to_tangent",
     "direction_to_tangent",

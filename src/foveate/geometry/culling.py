@@ -33,30 +33,38 @@ def transform_aabbs(
     return world_centre - world_half, world_centre + world_half
 
 
-def aabbs_in_frustum(planes: np.ndarray, box_min: np.ndarray, box_max: np.ndarray) -> np.ndarray:
+def box_centres_and_halves(
+    box_min: np.ndarray, box_max: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes as centres and half extents, the form the frustum tests take."""
+    box_min = np.asarray(box_min, dtype=np.float64)
+    box_max = np.asarray(box_max, dtype=np.float64)
+    return 0.5 * (box_min + box_max), 0.5 * (box_max - box_min)
+
+
+def boxes_in_frustum(planes: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
     """Boolean mask (K,) of boxes that are not entirely outside any plane.
 
     Conservative: a box straddling a frustum corner may be kept, never a visible one dropped.
     A box is outside a plane when even its corner furthest along the plane's normal is
     behind it: ``centre·n + half·|n| + d < 0`` (two matrix products for all boxes).
     """
-    box_min = np.asarray(box_min, dtype=np.float64)
-    box_max = np.asarray(box_max, dtype=np.float64)
-    centre = 0.5 * (box_min + box_max)
-    half = 0.5 * (box_max - box_min)
-    normals = planes[:, :3]
-    distance = centre @ normals.T + half @ np.abs(normals).T + planes[:, 3]
-    return np.all(distance >= 0.0, axis=1)
+    return _corners_in_front(planes, centre, half, furthest=True)
 
 
-def aabbs_inside_frustum(
-    planes: np.ndarray, box_min: np.ndarray, box_max: np.ndarray
-) -> np.ndarray:
+def boxes_inside_frustum(planes: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
     """Boolean mask (K,) of boxes entirely inside every plane (their nearest corner too)."""
-    box_min = np.asarray(box_min, dtype=np.float64)
-    box_max = np.asarray(box_max, dtype=np.float64)
-    centre = 0.5 * (box_min + box_max)
-    half = 0.5 * (box_max - box_min)
+    return _corners_in_front(planes, centre, half, furthest=False)
+
+
+def _corners_in_front(
+    planes: np.ndarray, centre: np.ndarray, half: np.ndarray, furthest: bool
+) -> np.ndarray:
     normals = planes[:, :3]
-    distance = centre @ normals.T - half @ np.abs(normals).T + planes[:, 3]
-    return np.all(distance >= 0.0, axis=1)
+    distance = centre @ normals.T
+    extent = half @ np.abs(normals).T
+    if furthest:
+        distance += extent
+    else:
+        distance -= extent
+    return np.all(distance >= -planes[:, 3], axis=1)

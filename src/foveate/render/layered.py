@@ -19,6 +19,9 @@ from foveate.render.shaders import shader_source
 from foveate.render.temporal import TemporalResolver, jitter_offset, jittered_window
 
 _MAX_OUTLINES = 8
+# An inner layer's render size changes with its clipping at the window's edges; the
+# G-buffers of this many recent sizes are kept per layer.
+_GBUFFER_SIZES_KEPT = 4
 _OUTLINE_COLORS = (
     (1.0, 0.85, 0.1, 1.0),  # fovea: yellow
     (0.1, 0.9, 1.0, 1.0),  # central: cyan
@@ -42,7 +45,8 @@ class _LayerJob:
     index: int
     target: RenderTarget
     gbuffer: GBuffer
-    view_pass: ViewPass
+    geometry: ViewPass  # in the G-buffer
+    shading: ViewPass  # the same view in the target
     jitter: tuple[float, float] | None  # sub-pixel offset when temporally accumulated
 
 
@@ -54,8 +58,9 @@ class LayeredRenderer:
         self.ctx: moderngl.Context = renderer.ctx
         self.near, self.far = near, far
         self._layer_targets: dict[tuple[str, int], RenderTarget] = {}
-        # Each layer has a G-buffer of its own, so that all geometry can go first.
-        self._gbuffers: dict[tuple, GBuffer] = {}
+        # Each layer has a G-buffer of its own, so that all geometry can go first; keyed
+        # by (eye, layer index, size) in the order of last use.
+        self._gbuffers: dict[tuple[str, int, tuple[int, int]], GBuffer] = {}
         self._outputs: dict[str, RenderTarget] = {}
         vertex = shader_source("viewport.vert")
         self._composite = self.ctx.program(
@@ -130,26 +135,24 @@ class LayeredRenderer:
                     self._temporal.forget((plan.config_name, eye, index))
                 continue
             if direct:
-                key, target = (eye, "output"), self._output_target(eye, plan.display_size)
+                target = self._output_target(eye, plan.display_size)
             elif index == len(plan.layers) - 1:
                 # The outermost layer's size is fixed per config: a target exactly that
                 # size lets the compositor upsample it without clamping its coordinates.
-                key = (eye, "outermost", layer.render_size)
-                target = self._target(key, layer.render_size)
+                target = self._target((eye, "outermost", layer.render_size), layer.render_size)
             else:
-                key = (eye, index)
-                target = self._target(key, layer.render_size)
-            jobs.append(self._layer_job(plan, pose, eye, index, target, key, frame))
+                target = self._target((eye, index), layer.render_size)
+            jobs.append(self._layer_job(plan, pose, eye, index, target, frame))
         # Every layer's geometry first, outermost (the most work) first, then the lighting:
         # a layer's geometry pass never waits for another layer's lighting, so the CPU
         # work of submitting geometry overlaps the rasterisation of the layers before it.
         stats = {}
         for job in reversed(jobs):
-            stats[job.index] = self.renderer.draw_geometry(job.gbuffer, job.view_pass, queries)
+            stats[job.index] = self.renderer.draw_geometry(job.gbuffer, job.geometry, queries)
         draws = []
         for job in reversed(jobs):
             layer = plan.layers[job.index]
-            self.renderer.shade(job.gbuffer, job.target.framebuffer, job.view_pass, queries)
+            self.renderer.shade(job.gbuffer, job.target.framebuffer, job.shading, queries)
             self._sources[(eye, job.index)] = job.target
             if job.jitter is not None:
                 self._sources[(eye, job.index)] = self._temporal.resolve(
@@ -184,36 +187,41 @@ class LayeredRenderer:
         eye: str,
         index: int,
         target: RenderTarget,
-        key: tuple,
         frame: int,
     ) -> _LayerJob:
         """Where and how layer ``index`` of ``plan`` is drawn this frame."""
         layer = plan.layers[index]
         rw, rh = layer.render_size
         top = target.size[1] - rh
-        hole = None
-        if layer.hole is not None:
-            hole = PixelRect(layer.hole.x, top + layer.hole.y, layer.hole.width, layer.hole.height)
+        hole = layer.hole
+        hole_in_target = None
+        if hole is not None:
+            hole_in_target = PixelRect(hole.x, top + hole.y, hole.width, hole.height)
         accumulate = plan.temporal_aa and layer.spec.scale < 1.0
         jitter = jitter_offset(frame) if accumulate else None
         window = jittered_window(layer.window, layer.render_size, jitter or (0.0, 0.0))
-        gbuffer = self._gbuffers.get(key)
-        if gbuffer is None or gbuffer.size != target.size:
-            if gbuffer is not None:
-                gbuffer.release()
-            gbuffer = self._gbuffers[key] = self.renderer.gbuffer(target.size)
+        view = View(pose, window, self.near, self.far)
+        name = f"{eye}.{layer.name}"
         return _LayerJob(
             index=index,
             target=target,
-            gbuffer=gbuffer,
-            view_pass=ViewPass(
-                View(pose, window, self.near, self.far),
-                PixelRect(0, top, rw, rh),
-                hole,
-                f"{eye}.{layer.name}",
-            ),
+            # Exactly the render size (unlike the colour target, which only grows), so its
+            # clear is a whole-buffer clear, which costs next to nothing, rather than a
+            # scissored one, which costs a draw. Both are addressed from the bottom left.
+            gbuffer=self._gbuffer((eye, index, layer.render_size)),
+            geometry=ViewPass(view, PixelRect(0, 0, rw, rh), hole, name),
+            shading=ViewPass(view, PixelRect(0, top, rw, rh), hole_in_target, name),
             jitter=jitter,
         )
+
+    def _gbuffer(self, key: tuple[str, int, tuple[int, int]]) -> GBuffer:
+        """The G-buffer of a layer's render size, kept for the last few sizes it had."""
+        gbuffer = self._gbuffers.pop(key, None) or self.renderer.gbuffer(key[2])
+        self._gbuffers[key] = gbuffer  # now the most recently used
+        same_layer = [k for k in self._gbuffers if k[:2] == key[:2]]
+        for stale in same_layer[:-_GBUFFER_SIZES_KEPT]:
+            self._gbuffers.pop(stale).release()
+        return gbuffer
 
     def _composite_layers(self, plan: LayerPlan, eye: str, output: RenderTarget) -> None:
         ctx = self.ctx

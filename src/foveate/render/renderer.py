@@ -25,8 +25,9 @@ import numpy as np
 from foveate.geometry import (
     PixelRect,
     View,
-    aabbs_in_frustum,
-    aabbs_inside_frustum,
+    box_centres_and_halves,
+    boxes_in_frustum,
+    boxes_inside_frustum,
     frustum_planes,
     look_at,
     orthographic_projection,
@@ -188,6 +189,7 @@ class _GpuBatch:
         self.meshes = [_MeshBuffers(ctx, batch.mesh, indices)]
         self.meshes += [_MeshBuffers(ctx, mesh, mesh.indices) for mesh, _ in batch.lods]
         self.lod_pixels = np.array([size for _, size in batch.lods])
+        self._lod_pixels_sq = self.lod_pixels.astype(np.float64) ** 2
         self._measure_instances()
         self.shadow_vao = self.meshes[0].vertex_array(
             ctx, renderer.programs["depth"], self.all_instances
@@ -236,27 +238,33 @@ class _GpuBatch:
             return 1, self._draw_clusters(mask)
         visible = np.flatnonzero(mask)
         if len(visible) > 1 or len(self.lod_pixels):
+            # Nearest first, so that the depth test rejects what lies behind early.
             offset = self._centres[visible] - eye
-            distance = np.sqrt(np.einsum("ij,ij->i", offset, offset))
-            order = np.argsort(distance)
-            visible, distance = visible[order], distance[order]
-        if len(self.lod_pixels):
-            on_screen_px = self._extents[visible] / np.maximum(distance, 1e-6) * pixels_per_tangent
-            level = (on_screen_px[:, None] < self.lod_pixels[None, :]).sum(axis=1)
-        else:
-            level = np.zeros(len(visible), dtype=int)
+            distance_sq = np.einsum("ij,ij->i", offset, offset)
+            order = np.argsort(distance_sq)
+            visible, distance_sq = visible[order], distance_sq[order]
+        if not len(self.lod_pixels):
+            return len(visible), self._draw_instances(0, visible)
+        # Level = how many LOD sizes the instance's on-screen size falls below, compared
+        # squared: (extent / distance * pixels_per_tangent)^2 < size^2.
+        on_screen_sq = (self._extents[visible] * pixels_per_tangent) ** 2 / np.maximum(
+            distance_sq, 1e-12
+        )
+        level = (on_screen_sq[:, None] < self._lod_pixels_sq[None, :]).sum(axis=1)
         triangles = 0
-        for index, (mesh, vao, buffer) in enumerate(
-            zip(self.meshes, self.geometry_vaos, self.visible_instances, strict=True)
-        ):
-            chosen = visible[level == index]
-            if len(chosen) == 0:
-                continue
-            buffer.orphan()
-            buffer.write(self.rows[chosen].tobytes())
-            vao.render(moderngl.TRIANGLES, instances=len(chosen))
-            triangles += len(chosen) * mesh.triangles
+        for index in range(len(self.meshes)):
+            triangles += self._draw_instances(index, visible[level == index])
         return len(visible), triangles
+
+    def _draw_instances(self, mesh_index: int, instances: np.ndarray) -> int:
+        """Draw the given instances with one mesh (a level of detail); returns the triangles."""
+        if len(instances) == 0:
+            return 0
+        buffer = self.visible_instances[mesh_index]
+        buffer.orphan()
+        buffer.write(self.rows[instances].tobytes())
+        self.geometry_vaos[mesh_index].render(moderngl.TRIANGLES, instances=len(instances))
+        return len(instances) * self.meshes[mesh_index].triangles
 
     def _draw_clusters(self, mask: np.ndarray) -> int:
         """One draw per run of consecutive visible clusters; returns the triangles drawn."""
@@ -496,7 +504,8 @@ class SceneRenderer:
             )
         gpu_batch.move(batch)
         start, stop = self._cull_slices[batch_index]
-        self._cull_min[start:stop], self._cull_max[start:stop] = gpu_batch.cull_bounds()
+        centre, half = box_centres_and_halves(*gpu_batch.cull_bounds())
+        self._cull_centre[start:stop], self._cull_half[start:stop] = centre, half
 
     def prepare_frame(self, time_s: float, queries: PassQueries | None = None) -> None:
         """View-independent work, once per frame: the sun's shadow map."""
@@ -678,19 +687,22 @@ class SceneRenderer:
         Measured as ``{name}``: its sample count is the number of pixels shaded.
         """
         ctx = self.ctx
-        view, viewport = view_pass.view, view_pass.viewport
+        view, viewport, hole = view_pass.view, view_pass.viewport, view_pass.hole
+        whole = PixelRect(0, 0, *framebuffer.size)
+        rect = viewport or whole
         fh = framebuffer.size[1]
-        rect = viewport or PixelRect(0, 0, *framebuffer.size)
         gl_viewport = _gl_rect(rect, fh)
         measured = queries.measure if queries is not None else _unmeasured
         with measured(view_pass.name):
             framebuffer.use()
-            # Cleared first, though lighting covers it: a tiled rasteriser (llvmpipe, mobile
-            # GPUs) then need not load the old pixels. Transparent black is left where the
-            # hole is, which marks it unshaded for temporal accumulation.
-            framebuffer.scissor = gl_viewport
-            framebuffer.clear(0.0, 0.0, 0.0, 0.0)
-            framebuffer.scissor = None
+            # Transparent black marks the unshaded hole for temporal accumulation. A view
+            # of the whole target clears all of it, though lighting covers the rest: that
+            # costs nothing and spares a tiled rasteriser (llvmpipe, mobile GPUs) loading
+            # the old pixels, where a scissored clear would cost a draw.
+            if rect == whole or (hole is not None and hole.area > 0):
+                framebuffer.scissor = None if rect == whole else _gl_rect(hole, fh)
+                framebuffer.clear(0.0, 0.0, 0.0, 0.0)
+                framebuffer.scissor = None
             framebuffer.viewport = gl_viewport
             ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             self._set_view_uniforms(view, view.view_projection(), gl_viewport)
@@ -709,10 +721,10 @@ class SceneRenderer:
         wholly inside the ``hidden`` sub-view (a hole a finer layer covers), in front of
         its near plane, are dropped too.
         """
-        mask = aabbs_in_frustum(frustum_planes(view_proj), self._cull_min, self._cull_max)
+        mask = boxes_in_frustum(frustum_planes(view_proj), self._cull_centre, self._cull_half)
         if hidden is not None:
             sides_and_near = frustum_planes(hidden.view_projection())[:5]
-            mask &= ~aabbs_inside_frustum(sides_and_near, self._cull_min, self._cull_max)
+            mask &= ~boxes_inside_frustum(sides_and_near, self._cull_centre, self._cull_half)
         visible = []
         for gpu_batch, (start, stop) in zip(self._batches, self._cull_slices, strict=True):
             batch_mask = mask[start:stop]
@@ -722,8 +734,9 @@ class SceneRenderer:
 
     def _gather_cull_bounds(self) -> None:
         bounds = [b.cull_bounds() for b in self._batches]
-        self._cull_min = np.concatenate([lo for lo, _ in bounds])
-        self._cull_max = np.concatenate([hi for _, hi in bounds])
+        self._cull_centre, self._cull_half = box_centres_and_halves(
+            np.concatenate([lo for lo, _ in bounds]), np.concatenate([hi for _, hi in bounds])
+        )
         ends = np.cumsum([len(lo) for lo, _ in bounds])
         self._cull_slices = list(zip(np.r_[0, ends[:-1]], ends, strict=True))
 
