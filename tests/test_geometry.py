@@ -167,8 +167,8 @@ def test_frustum_planes_and_aabb_culling():
     p = np.array([0.0, 0.0, -10.0, 1.0])
     assert planes @ p == pytest.approx([10 / math.sqrt(2)] * 4 + [9.0, 90.0])
     mins = np.array([[-1, -1, -11], [20, -1, -11], [-1, -1, 5], [9.5, -1, -11], [-1, -1, -120]])
-    maxs = mins + 2.0
-    assert boxes_in_frustum(planes, *box_centres_and_halves(mins, maxs)).tolist() == [True, False, False, True, False]
+    boxes = box_centres_and_halves(mins, mins + 2.0)
+    assert boxes_in_frustum(planes, *boxes).tolist() == [True, False, False, True, False]
 
 
 def test_transform_aabbs_rotated_box():
@@ -193,7 +193,7 @@ def test_boxes_wholly_inside_a_frustum():
     view = View(EyePose(), TangentWindow(-1, 1, -1, 1), near=1.0, far=100.0)
     planes = frustum_planes(view.view_projection())
     mins = np.array([[-1, -1, -11], [8.5, -1, -11], [20, -1, -11]])
-    maxs = mins + 2.0
-    assert boxes_inside_frustum(planes, *box_centres_and_halves(mins, maxs)).tolist() == [True, False, False]
+    boxes = box_centres_and_halves(mins, mins + 2.0)
+    assert boxes_inside_frustum(planes, *boxes).tolist() == [True, False, False]
     # A box straddling a side plane is in the frustum but not inside it.
-    assert boxes_in_frustum(planes, *box_centres_and_halves(mins, maxs)).tolist() == [True, True, False]
+    assert boxes_in_frustum(planes, *boxes).tolist() == [True, True, False]
