@@ -145,28 +145,14 @@ class LayeredRenderer:
             jobs.append(self._layer_job(plan, pose, eye, index, target, frame))
         # Every layer's geometry first, outermost (the most work) first, then the lighting:
         # a layer's geometry pass never waits for another layer's lighting, so the CPU
-        # work of submitting geometry overlaps the rasterisation of the layers before it.
+        # work of submitting the inner layers' geometry overlaps the rasterisation of the
+        # outermost one's.
         stats = {}
         for job in reversed(jobs):
             stats[job.index] = self.renderer.draw_geometry(job.gbuffer, job.geometry, queries)
-        draws = []
         for job in reversed(jobs):
-            layer = plan.layers[job.index]
-            self.renderer.shade(job.gbuffer, job.target.framebuffer, job.shading, queries)
-            self._sources[(eye, job.index)] = job.target
-            if job.jitter is not None:
-                self._sources[(eye, job.index)] = self._temporal.resolve(
-                    (plan.config_name, eye, job.index),
-                    job.target,
-                    job.gbuffer.view_depth,
-                    pose,
-                    layer.window,
-                    layer.render_size,
-                    job.jitter,
-                    layer.spec.scale,
-                )
-            draws.append(LayerDraw(layer, stats[job.index]))
-        draws.reverse()
+            self._shade(plan, pose, eye, job, queries)
+        draws = [LayerDraw(plan.layers[job.index], stats[job.index]) for job in jobs]
         output = self._output_target(eye, plan.display_size)
         measured = (
             queries.measure(f"{eye}.composite", samples=False)
@@ -179,6 +165,30 @@ class LayeredRenderer:
             if overlay:
                 self._draw_overlay(plan, output)
         return tuple(draws)
+
+    def _shade(
+        self,
+        plan: LayerPlan,
+        pose: EyePose,
+        eye: str,
+        job: _LayerJob,
+        queries: PassQueries | None,
+    ) -> None:
+        """Light a layer whose geometry is drawn; then resolve it if it accumulates."""
+        layer = plan.layers[job.index]
+        self.renderer.shade(job.gbuffer, job.target.framebuffer, job.shading, queries)
+        self._sources[(eye, job.index)] = job.target
+        if job.jitter is not None:
+            self._sources[(eye, job.index)] = self._temporal.resolve(
+                (plan.config_name, eye, job.index),
+                job.target,
+                job.gbuffer.view_depth,
+                pose,
+                layer.window,
+                layer.render_size,
+                job.jitter,
+                layer.spec.scale,
+            )
 
     def _layer_job(
         self,
