@@ -237,8 +237,8 @@ class LayeredRenderer:
         ctx = self.ctx
         height = plan.display_size[1]
         output.framebuffer.use()
-        # The outermost layer covers every pixel; clearing first spares a tiled rasteriser
-        # loading the old ones.
+        # The outermost layer covers every pixel; clearing first spares a tiling GPU
+        # (mobile headsets) loading the old ones.
         output.framebuffer.clear(0.0, 0.0, 0.0, 1.0)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         # Colour is blended; alpha stays opaque (1 + anything clamps to 1).

@@ -696,9 +696,9 @@ class SceneRenderer:
         with measured(view_pass.name):
             framebuffer.use()
             # Transparent black marks the unshaded hole for temporal accumulation. A view
-            # of the whole target clears all of it, though lighting covers the rest: that
-            # costs nothing and spares a tiled rasteriser (llvmpipe, mobile GPUs) loading
-            # the old pixels, where a scissored clear would cost a draw.
+            # of the whole target clears all of it, though lighting covers the rest: a
+            # whole-target clear is nearly free where a scissored one costs a draw, and it
+            # spares a tiling GPU (mobile headsets) loading the old pixels.
             if rect == whole or (hole is not None and hole.area > 0):
                 framebuffer.scissor = None if rect == whole else _gl_rect(hole, fh)
                 framebuffer.clear(0.0, 0.0, 0.0, 0.0)
