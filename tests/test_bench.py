@@ -10,6 +10,7 @@ from foveate.bench import (
     SimulatedGaze,
     headset_eyes,
     monitor_eyes,
+    paired_speedup_interval,
     record_ride,
     run_bench,
 )
@@ -32,6 +33,7 @@ REQUIRED_KEYS = {
     "full_pixels",
     "pixel_reduction",
     "speedup",
+    "speedup_ci95",
     "bound",
 }
 
@@ -78,9 +80,34 @@ def test_bench_reports_every_config_against_full(village, ride):
     )
     assert foveated.bound == pytest.approx(foveated.full_pixels / foveated.shaded_pixels)
     assert foveated.fps_min <= foveated.fps_mean <= foveated.fps_max
+    low, high = foveated.speedup_ci95
+    assert low <= foveated.speedup <= high
     layers = {f"mono.{layer}.{p}" for layer in ("foveal", "central", "periphery")
               for p in ("geometry", "lighting")}
     assert set(foveated.pass_ms) >= layers | {"mono.composite", "shadow"}
+
+
+def test_speedup_interval_is_exact_when_every_frame_has_the_same_ratio():
+    baseline = [300.0, 250.0, 410.0, 280.0]
+    assert paired_speedup_interval(baseline, [b / 2.0 for b in baseline]) == pytest.approx(
+        (2.0, 2.0)
+    )
+
+
+def test_speedup_interval_covers_the_ratio_and_narrows_with_more_frames():
+    rng = np.random.default_rng(5)
+    def interval(frames):
+        baseline = rng.uniform(250.0, 350.0, frames)
+        config = baseline / 1.9 * rng.normal(1.0, 0.05, frames)
+        return paired_speedup_interval(baseline, config)
+    few, many = interval(10), interval(400)
+    assert few[0] < 1.9 < few[1] and many[0] < 1.9 < many[1]
+    assert many[1] - many[0] < 0.5 * (few[1] - few[0])
+    assert paired_speedup_interval([1.0, 2.0], [1.0, 1.0]) == paired_speedup_interval(
+        [1.0, 2.0], [1.0, 1.0]
+    )  # seeded: the same figures give the same interval
+    with pytest.raises(ValueError, match="same non-zero number of frames"):
+        paired_speedup_interval([1.0, 2.0], [1.0])
 
 
 def test_bench_adds_a_full_resolution_baseline(village, ride):

@@ -7,6 +7,7 @@ from foveate.bench.runner import (
     BenchReport,
     BenchSettings,
     ConfigResult,
+    paired_speedup_interval,
     run_bench,
 )
 from foveate.bench.setup import SimulatedGaze, headset_eyes, monitor_eyes
@@ -20,6 +21,7 @@ __all__ = [
     "SimulatedGaze",
     "headset_eyes",
     "monitor_eyes",
+    "paired_speedup_interval",
     "print_report",
     "record_ride",
     "report_dict",

@@ -20,7 +20,7 @@ def report_table(report: BenchReport) -> Table:
     table = Table(
         title=f"foveate bench: {eyes}, quality {report.quality}, {report.renderer}",
         caption=f"speed-up and bound are against {report.baseline!r} in the same run; "
-        "efficiency = speed-up / bound",
+        "95 % CI: bootstrap over frames; efficiency = speed-up / bound",
     )
     for column in (
         "config",
@@ -31,6 +31,7 @@ def report_table(report: BenchReport) -> Table:
         "shaded px",
         "reduction",
         "speed-up",
+        "95 % CI",
         "bound",
         "efficiency",
         "fallback",
@@ -46,6 +47,7 @@ def report_table(report: BenchReport) -> Table:
             f"{c.shaded_pixels:,.0f}",
             f"{100 * c.pixel_reduction:.1f} %",
             f"{c.speedup:.2f}x",
+            f"{c.speedup_ci95[0]:.2f}-{c.speedup_ci95[1]:.2f}",
             f"{c.bound:.2f}x",
             f"{100 * c.efficiency:.0f} %",
             f"{c.fallback_frames}/{c.frames}",

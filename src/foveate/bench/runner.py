@@ -75,6 +75,8 @@ class ConfigResult:
     full_pixels: int
     pixel_reduction: float
     speedup: float  # full-resolution mean frame time / this config's
+    # 95 % bootstrap interval of the speed-up, resampling frames in pairs with the baseline
+    speedup_ci95: tuple[float, float]
     bound: float  # full pixels / shaded pixels
     fallback_frames: int  # frames rendered at full resolution because gaze was lost
     pass_ms: dict[str, float] = field(default_factory=dict)  # mean per pass name
@@ -110,8 +112,32 @@ def plan_eyes(
     return views, states
 
 
+def paired_speedup_interval(
+    baseline_ms: Sequence[float],
+    config_ms: Sequence[float],
+    level: float = 0.95,
+    resamples: int = 2000,
+    seed: int = 0,
+) -> tuple[float, float]:
+    """Bootstrap interval of ``mean(baseline_ms) / mean(config_ms)``.
+
+    Frames are resampled in pairs (frame i of both configs showed the same view), so
+    what the interval measures is the timing noise, not how the ride's views differ.
+    """
+    baseline = np.asarray(baseline_ms, dtype=np.float64)
+    config = np.asarray(config_ms, dtype=np.float64)
+    if len(baseline) != len(config) or len(baseline) == 0:
+        raise ValueError(
+            f"need the same non-zero number of frames, got {len(baseline)} and {len(config)}"
+        )
+    picks = np.random.default_rng(seed).integers(0, len(baseline), (resamples, len(baseline)))
+    ratios = baseline[picks].mean(axis=1) / config[picks].mean(axis=1)
+    low, high = np.quantile(ratios, [(1.0 - level) / 2.0, (1.0 + level) / 2.0])
+    return float(low), float(high)
+
+
 def _summarize(
-    name: str, accounts: list[FrameAccount], fallbacks: int, baseline_ms: float
+    name: str, accounts: list[FrameAccount], fallbacks: int, baseline_frame_ms: list[float]
 ) -> ConfigResult:
     frame_ms = [a.frame_ns / 1e6 for a in accounts]
     fps = [1000.0 / ms for ms in frame_ms]
@@ -127,6 +153,7 @@ def _summarize(
             passes.setdefault(f"{eye}.composite", []).append(ns / 1e6)
         passes.setdefault("shadow", []).append(account.shadow_ns / 1e6)
     mean_ms = statistics.fmean(frame_ms)
+    baseline_ms = statistics.fmean(baseline_frame_ms)
     return ConfigResult(
         name=name,
         frames=len(accounts),
@@ -142,6 +169,7 @@ def _summarize(
         full_pixels=full,
         pixel_reduction=pixel_reduction(shaded, full),
         speedup=baseline_ms / mean_ms,
+        speedup_ci95=paired_speedup_interval(baseline_frame_ms, frame_ms),
         bound=speedup_bound(shaded, full),
         fallback_frames=fallbacks,
         # Sum over frames / frames, so a layer absent in some frames still averages honestly.
@@ -220,7 +248,7 @@ def run_bench(
         layered.release()
         renderer.release()
         ctx.release()
-    baseline_ms = statistics.fmean(a.frame_ns / 1e6 for a in accounts[baseline.name])
+    baseline_ms = [a.frame_ns / 1e6 for a in accounts[baseline.name]]
     return BenchReport(
         renderer=info.renderer,
         quality=settings.quality,
