@@ -723,8 +723,13 @@ class SceneRenderer:
         """
         mask = boxes_in_frustum(frustum_planes(view_proj), self._cull_centre, self._cull_half)
         if hidden is not None:
+            # Only what is in the view can be hidden: test just those units.
             sides_and_near = frustum_planes(hidden.view_projection())[:5]
-            mask &= ~boxes_inside_frustum(sides_and_near, self._cull_centre, self._cull_half)
+            in_view = np.flatnonzero(mask)
+            behind = boxes_inside_frustum(
+                sides_and_near, self._cull_centre[in_view], self._cull_half[in_view]
+            )
+            mask[in_view[behind]] = False
         visible = []
         for gpu_batch, (start, stop) in zip(self._batches, self._cull_slices, strict=True):
             batch_mask = mask[start:stop]
