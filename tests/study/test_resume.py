@@ -29,10 +29,15 @@ def _foveate(*args: str) -> list[str]:
 def _running_ride(database: Path, slot: int) -> str | None:
     if not database.exists():
         return None
-    with sqlite3.connect(f"file:{database}?mode=ro", uri=True) as db:
-        row = db.execute(
-            "SELECT directory FROM rides WHERE slot = ? AND status = 'running'", (slot,)
-        ).fetchone()
+    try:
+        with sqlite3.connect(f"file:{database}?mode=ro", uri=True) as db:
+            row = db.execute(
+                "SELECT directory FROM rides WHERE slot = ? AND status = 'running'", (slot,)
+            ).fetchone()
+    except sqlite3.OperationalError as exc:
+        if "no such table" in str(exc):
+            return None  # the study has created the file but not yet its tables
+        raise
     return None if row is None else row[0]
 
 
