@@ -350,14 +350,16 @@ def test_user_profile_loads_from_a_path(tmp_path):
          "'refresh_hz' must be a number"),
         (lambda t: t.replace("[1600, 1600]", "[0, 1600]", 1),
          "left eye: resolution must be two positive integers"),
-        (lambda t: t.replace("[1600, 1600]", "[1600]", 1), "'left.resolution' must be"),
+        (lambda t: t.replace("[1600, 1600]", "[1600]", 1),
+         r"\[left\]: 'resolution' must be a list of 2 integers, got list \[1600\]"),
         (lambda t: t.replace("left = 50", "left = 95", 1), r"fov_deg.left must be .* ±89"),
-        (lambda t: t.replace("right = 40, ", "", 1), "missing key 'left.fov_deg.right'"),
+        (lambda t: t.replace("right = 40, ", "", 1), r"\[left\] \[fov_deg\]: missing key 'right'"),
         (lambda t: t.replace("[left]\n", "[left]\ncolour = 1\n"),
-         r"unknown key\(s\) in \[left\]: colour"),
-        (lambda t: t + "refresh = 1\n", r"unknown key\(s\) in \[eye_tracking\]: refresh"),
-        (lambda t: "fov = 3\n" + t, "unknown key.*the top level: fov"),
-        (lambda t: t.replace('eyes = "both"', 'eyes = "middle"'), "eye_tracking.eyes"),
+         r"\[left\]: unknown key\(s\) colour"),
+        (lambda t: t + "refresh = 1\n", r"\[eye_tracking\]: unknown key\(s\) refresh"),
+        (lambda t: "fov = 3\n" + t, r"p\.toml: unknown key\(s\) fov"),
+        (lambda t: t.replace('eyes = "both"', 'eyes = "middle"'),
+         r"\[eye_tracking\]: 'eyes': eye must be .*'middle'"),
         (lambda t: t.replace("ipd_mm = 64", "ipd_mm = 640"), "ipd_mm must be within 30..90"),
         (lambda t: t.replace("[right]", "[rite]"), r"missing key 'right'"),
         (lambda t: t.replace("= [1600, 1600]", "= [1600, 1600", 1), "not valid TOML"),
@@ -372,7 +374,7 @@ def test_malformed_profiles_are_rejected_naming_the_file_and_field(tmp_path, edi
 
 
 def test_a_missing_profile_file_is_a_clear_error(tmp_path):
-    with pytest.raises(ConfigError, match="cannot read"):
+    with pytest.raises(ConfigError, match="nope.toml: no such display profile file"):
         load_profile(tmp_path / "nope.toml")
 
 

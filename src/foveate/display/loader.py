@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import functools
 import tomllib
-from collections.abc import Callable
 from dataclasses import fields, replace
 from importlib import resources
 from pathlib import Path
@@ -33,94 +32,46 @@ from foveate.display.profile import (
     EyeTrackingSpec,
     FieldOfView,
     ProfileSources,
-    is_number,
 )
 from foveate.errors import ConfigError
 from foveate.gaze.sample import Eye
-
-_REQUIRED = object()
-
-
-_KINDS: dict[str, Callable[[object], bool]] = {
-    "a number": is_number,
-    "a string": lambda v: isinstance(v, str),
-    "a table": lambda v: isinstance(v, dict),
-    "a list of strings": lambda v: isinstance(v, list) and all(isinstance(s, str) for s in v),
-    "[width, height] integers": lambda v: (
-        isinstance(v, list) and len(v) == 2
-        and all(isinstance(n, int) and not isinstance(n, bool) for n in v)
-    ),
-}
+from foveate.toml_tables import TomlTable, load_toml
 
 
-class _Table:
-    """One TOML table being read: each key is taken once, typed, and leftovers are errors."""
-
-    def __init__(self, data: dict[str, Any], path: str = "") -> None:
-        self._data = dict(data)
-        self._path = path
-
-    def _name(self, key: str) -> str:
-        return f"{self._path}.{key}" if self._path else key
-
-    def take(self, key: str, kind: str, default: Any = _REQUIRED) -> Any:
-        if key not in self._data:
-            if default is _REQUIRED:
-                raise ConfigError(f"missing key '{self._name(key)}'")
-            return default
-        value = self._data.pop(key)
-        if not _KINDS[kind](value):
-            raise ConfigError(
-                f"'{self._name(key)}' must be {kind}, got {type(value).__name__} {value!r}"
-            )
-        return value
-
-    def table(self, key: str, required: bool = True) -> _Table | None:
-        data = self.take(key, "a table", _REQUIRED if required else None)
-        return None if data is None else _Table(data, self._name(key))
-
-    def finish(self) -> None:
-        if self._data:
-            where = f"[{self._path}]" if self._path else "the top level"
-            raise ConfigError(f"unknown key(s) in {where}: {', '.join(sorted(self._data))}")
-
-
-def _eye_display(eye: Eye, table: _Table) -> EyeDisplay:
-    resolution = tuple(table.take("resolution", "[width, height] integers"))
-    fov = table.table("fov_deg")
+def _eye_display(eye: Eye, table: TomlTable) -> EyeDisplay:
+    resolution = table.integers("resolution", 2)
+    fov = table.table("fov_deg", required=True)
     assert fov is not None
-    angles = {side: fov.take(side, "a number") for side in ("left", "right", "up", "down")}
+    angles = {side: fov.number(side) for side in ("left", "right", "up", "down")}
     fov.finish()
     table.finish()
     return EyeDisplay(eye, resolution, FieldOfView(**angles))  # type: ignore[arg-type]
 
 
-def _eye_tracking(table: _Table | None) -> EyeTrackingSpec | None:
+def _eye_tracking(table: TomlTable | None) -> EyeTrackingSpec | None:
     if table is None:
         return None
     try:
-        eyes = Eye.parse(table.take("eyes", "a string"))
+        eyes = Eye.parse(table.string("eyes"))
     except ValueError as exc:
-        raise ConfigError(f"eye_tracking.eyes: {exc}") from None
-    spec = EyeTrackingSpec(
-        eyes, table.take("rate_hz", "a number", None), table.take("accuracy_deg", "a number", None)
-    )
+        raise table.error(f"'eyes': {exc}") from None
+    spec = EyeTrackingSpec(eyes, table.number("rate_hz", None), table.number("accuracy_deg", None))
     table.finish()
     return spec
 
 
-def _sources(table: _Table | None) -> ProfileSources | None:
+def _sources(table: TomlTable | None) -> ProfileSources | None:
     if table is None:
         return None
-    texts = {f.name: table.take(f.name, "a string", "") for f in fields(ProfileSources)}
+    texts = {f.name: table.string(f.name, "") for f in fields(ProfileSources)}
     table.finish()
     return ProfileSources(**texts)
 
 
-def _monitor(table: _Table, refresh_hz: float, common: dict[str, Any]) -> DisplayProfile:
-    resolution = tuple(table.take("resolution", "[width, height] integers"))
-    size = {k: table.take(k, "a number", None) for k in ("diagonal_in", "width_cm", "height_cm")}
-    distance = table.take("distance_cm", "a number")
+def _monitor(table: TomlTable, refresh_hz: float, common: dict[str, Any]) -> DisplayProfile:
+    resolution = table.integers("resolution", 2)
+    size = {k: table.number(k, None) for k in ("diagonal_in", "width_cm", "height_cm")}
+    distance = table.number("distance_cm")
     table.finish()
     return monitor_profile(resolution, distance, refresh_hz=refresh_hz, **size, **common)
 
@@ -130,27 +81,27 @@ def profile_from_dict(
 ) -> DisplayProfile:
     """A profile from parsed TOML; every error names ``origin`` and the offending key."""
     try:
-        top = _Table(data)
-        name = top.take("name", "a string", _REQUIRED if default_name is None else default_name)
+        top = TomlTable(data)
+        name = top.string("name") if default_name is None else top.string("name", default_name)
         common: dict[str, Any] = {
             "name": name,
-            "title": top.take("title", "a string", ""),
-            "aliases": tuple(top.take("aliases", "a list of strings", [])),
-            "latency_ms": top.take("latency_ms", "a number", None),
+            "title": top.string("title", ""),
+            "aliases": tuple(top.strings("aliases", [])),
+            "latency_ms": top.number("latency_ms", None),
         }
-        notes = top.take("notes", "a string", "")
-        refresh_hz = top.take("refresh_hz", "a number")
-        tracking = _eye_tracking(top.table("eye_tracking", required=False))
-        sources = _sources(top.table("sources", required=False))
-        monitor = top.table("monitor", required=False)
+        notes = top.string("notes", "")
+        refresh_hz = top.number("refresh_hz")
+        tracking = _eye_tracking(top.table("eye_tracking"))
+        sources = _sources(top.table("sources"))
+        monitor = top.table("monitor")
         if monitor is not None:
             profile = _monitor(monitor, refresh_hz, {**common, "sources": sources})
         else:
-            left, right = top.table("left"), top.table("right")
+            left, right = top.table("left", required=True), top.table("right", required=True)
             assert left is not None and right is not None
             profile = DisplayProfile(
                 eyes=(_eye_display(Eye.LEFT, left), _eye_display(Eye.RIGHT, right)),
-                ipd_mm=top.take("ipd_mm", "a number"),
+                ipd_mm=top.number("ipd_mm"),
                 refresh_hz=refresh_hz,
                 sources=sources or ProfileSources(*(f"user profile {origin}",) * 6),
                 **common,
@@ -164,14 +115,7 @@ def profile_from_dict(
 def profile_from_toml(path: str | Path) -> DisplayProfile:
     """A profile from a TOML file; its name defaults to the file's stem."""
     path = Path(path)
-    try:
-        with path.open("rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"display profile {path}: not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise ConfigError(f"display profile {path}: cannot read: {exc.strerror}") from None
-    return profile_from_dict(data, str(path), default_name=path.stem)
+    return profile_from_dict(load_toml(path, "display profile"), str(path), path.stem)
 
 
 @functools.cache

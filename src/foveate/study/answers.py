@@ -23,7 +23,7 @@ from foveate.study.questionnaire import (
     QuestionType,
     When,
 )
-from foveate.study.toml import load_toml
+from foveate.toml_tables import load_toml
 
 AFTER_RIDE = "after_ride"
 

@@ -24,7 +24,7 @@ from foveate.render.quality import QUALITY_LEVELS
 from foveate.study.latin import balanced_latin_row
 from foveate.study.questionnaire import DEFAULT as DEFAULT_QUESTIONNAIRE
 from foveate.study.questionnaire import Questionnaire, load_questionnaire
-from foveate.study.toml import TomlTable, load_toml
+from foveate.toml_tables import TomlTable, load_toml
 
 ORDERS = ("latin-square", "fixed")
 SIMULATED_GAZE = "simulated"

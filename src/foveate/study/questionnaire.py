@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from foveate.errors import ConfigError, FoveateError
-from foveate.study.toml import TomlTable, load_toml
+from foveate.toml_tables import TomlTable, load_toml
 
 if TYPE_CHECKING:
     from foveate.study.plan import Condition

@@ -1,7 +1,7 @@
 """Strict reading of TOML tables: every key is taken once with its type; leftovers are errors.
 
-Each error names the file, the key's full path and what was expected, so a typo in a plan
-or a questionnaire never falls back silently to a default.
+Each error names the file, the table, the key and what was expected, so a typo in a plan,
+a questionnaire or a display profile never falls back silently to a default.
 """
 
 from __future__ import annotations
@@ -17,10 +17,13 @@ _REQUIRED = object()
 
 
 def load_toml(path: Path, what: str) -> dict[str, Any]:
+    """The parsed file; ``what`` names it in errors ("no such study plan file")."""
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such {what} file") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the {what} file ({exc.strerror})") from None
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{path}: not valid TOML ({exc})") from None
 
@@ -30,21 +33,32 @@ def _kind(value: Any) -> str:
 
 
 class TomlTable:
-    """One table being read; ``where`` is how errors name it (``plan.toml: [ride]``)."""
+    """One table being read; ``where`` is how errors name it (``plan.toml [ride]``).
 
-    def __init__(self, data: dict[str, Any], where: str) -> None:
+    An empty ``where`` (the top level of a document whose caller names the file in its
+    own errors) leaves messages unprefixed; its tables are then named ``[key]``.
+    """
+
+    def __init__(self, data: dict[str, Any], where: str = "") -> None:
         self._data = dict(data)
         self.where = where
+
+    def error(self, message: str) -> ConfigError:
+        """An error about this table, named as its other errors are."""
+        return ConfigError(f"{self.where}: {message}" if self.where else message)
+
+    def _child(self, name: str) -> str:
+        return f"{self.where} {name}" if self.where else name
 
     def _take(self, key: str, default: Any) -> Any:
         if key not in self._data:
             if default is _REQUIRED:
-                raise ConfigError(f"{self.where}: missing key '{key}'")
+                raise self.error(f"missing key '{key}'")
             return default
         return self._data.pop(key)
 
     def _fail(self, key: str, expected: str, value: Any) -> ConfigError:
-        return ConfigError(f"{self.where}: '{key}' must be {expected}, got {_kind(value)}")
+        return self.error(f"'{key}' must be {expected}, got {_kind(value)}")
 
     def has(self, key: str) -> bool:
         return key in self._data
@@ -81,6 +95,19 @@ class TomlTable:
             raise self._fail(key, "true or false", value)
         return value
 
+    def integers(self, key: str, count: int, default: Any = _REQUIRED) -> Any:
+        """A list of exactly ``count`` integers, as a tuple."""
+        value = self._take(key, default)
+        if value is default:
+            return value
+        if not (
+            isinstance(value, list)
+            and len(value) == count
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+        ):
+            raise self._fail(key, f"a list of {count} integers", value)
+        return tuple(value)
+
     def strings(self, key: str, default: Any = _REQUIRED) -> Any:
         value = self._take(key, default)
         if value is not default and not (
@@ -99,15 +126,15 @@ class TomlTable:
             return None
         if not isinstance(value, dict):
             raise self._fail(key, "a table", value)
-        return TomlTable(value, f"{self.where} [{key}]")
+        return TomlTable(value, self._child(f"[{key}]"))
 
     def tables(self, key: str, required: bool = True) -> list[TomlTable]:
         """An array of tables (``[[key]]``), each named by its position."""
         value = self._take(key, _REQUIRED if required else [])
         if not (isinstance(value, list) and all(isinstance(v, dict) for v in value)):
             raise self._fail(key, f"an array of tables ([[{key}]])", value)
-        return [TomlTable(v, f"{self.where} [[{key}]] #{i + 1}") for i, v in enumerate(value)]
+        return [TomlTable(v, self._child(f"[[{key}]] #{i + 1}")) for i, v in enumerate(value)]
 
     def finish(self) -> None:
         if self._data:
-            raise ConfigError(f"{self.where}: unknown key(s) {', '.join(sorted(self._data))}")
+            raise self.error(f"unknown key(s) {', '.join(sorted(self._data))}")
