@@ -63,9 +63,11 @@ class TomlTable:
     def has(self, key: str) -> bool:
         return key in self._data
 
-    def string(self, key: str, default: Any = _REQUIRED) -> Any:
+    def string(self, key: str, default: Any = _REQUIRED, empty_ok: bool = False) -> Any:
         value = self._take(key, default)
-        if value is not default and not (isinstance(value, str) and value.strip()):
+        if value is default or (empty_ok and isinstance(value, str)):
+            return value
+        if not (isinstance(value, str) and value.strip()):
             raise self._fail(key, "a non-empty string", value)
         return value
 
@@ -97,15 +99,29 @@ class TomlTable:
 
     def integers(self, key: str, count: int, default: Any = _REQUIRED) -> Any:
         """A list of exactly ``count`` integers, as a tuple."""
+        return self._list(key, count, default, "integers", lambda v: isinstance(v, int))
+
+    def numbers(self, key: str, count: int, default: Any = _REQUIRED) -> Any:
+        """A list of exactly ``count`` finite numbers, as a tuple of floats."""
+        values = self._list(
+            key,
+            count,
+            default,
+            "finite numbers",
+            lambda v: isinstance(v, int | float) and math.isfinite(v),
+        )
+        return values if values is default else tuple(float(v) for v in values)
+
+    def _list(self, key: str, count: int, default: Any, kind: str, item_ok: Any) -> Any:
         value = self._take(key, default)
         if value is default:
             return value
         if not (
             isinstance(value, list)
             and len(value) == count
-            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+            and all(item_ok(v) and not isinstance(v, bool) for v in value)
         ):
-            raise self._fail(key, f"a list of {count} integers", value)
+            raise self._fail(key, f"a list of {count} {kind}", value)
         return tuple(value)
 
     def strings(self, key: str, default: Any = _REQUIRED) -> Any:

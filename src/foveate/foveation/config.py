@@ -9,13 +9,13 @@ outermost layer always covers the eye's whole window, whatever its diameter says
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
 from enum import Enum
 from pathlib import Path
 from typing import Any
 
 from foveate.errors import ConfigError
+from foveate.toml_tables import TomlTable, load_toml
 
 # The thesis's sets (SPEC §1): foveal / central / periphery diameters in degrees and the
 # area fractions 1.0 / 0.6 / 0.4. A diameter of 0 means the set has no such layer.
@@ -166,106 +166,52 @@ def load_config(name_or_path: str | Path) -> FoveationConfig:
         raise ConfigError(
             f"{name_or_path!s} is neither a preset ({', '.join(PRESETS)}) nor a TOML config file"
         )
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: not valid TOML ({exc})") from None
-    return config_from_dict(data, default_name=path.stem, origin=str(path))
-
-
-_CONFIG_KEYS = {
-    "name",
-    "description",
-    "layers",
-    "on_lost",
-    "region_of_interest",
-    "hole_punch",
-    "temporal_aa",
-}
-_LAYER_KEYS = {"name", "diameter_deg", "scale", "area_fraction", "blend_deg"}
+    return config_from_dict(
+        load_toml(path, "foveation config"), default_name=path.stem, origin=str(path)
+    )
 
 
 def config_from_dict(
     data: dict[str, Any], default_name: str = "custom", origin: str = "config"
 ) -> FoveationConfig:
     """Build a config from parsed TOML (see docs/foveation.md for the schema)."""
-    unknown = set(data) - _CONFIG_KEYS
-    if unknown:
-        raise ConfigError(
-            f"{origin}: unknown keys {sorted(unknown)}; allowed: {sorted(_CONFIG_KEYS)}"
-        )
-    raw_layers = data.get("layers")
-    if not isinstance(raw_layers, list) or not raw_layers:
-        raise ConfigError(f"{origin}: needs a non-empty [[layers]] array")
+    top = TomlTable(data, origin)
+    tables = top.tables("layers")
+    if not tables:
+        raise top.error("needs at least one [[layers]] table")
     layers, names = [], []
-    for i, raw in enumerate(raw_layers):
-        where = f"{origin}: layers[{i}]"
-        if not isinstance(raw, dict):
-            raise ConfigError(f"{where} must be a table")
-        unknown = set(raw) - _LAYER_KEYS
-        if unknown:
-            raise ConfigError(
-                f"{where}: unknown keys {sorted(unknown)}; allowed: {sorted(_LAYER_KEYS)}"
-            )
-        if "scale" in raw and "area_fraction" in raw:
-            raise ConfigError(f"{where}: give either scale or area_fraction, not both")
-        diameter = _number(
-            raw, "diameter_deg", where, required=i < len(raw_layers) - 1, default=0.0
-        )
-        blend = _number(raw, "blend_deg", where, required=False, default=None)
-        if "area_fraction" in raw:
-            layer = LayerSpec.from_area_fraction(
-                diameter, _number(raw, "area_fraction", where), blend
-            )
+    for i, table in enumerate(tables):
+        if table.has("scale") and table.has("area_fraction"):
+            raise table.error("give either scale or area_fraction, not both")
+        # Only the outermost layer may leave out its diameter: it covers the whole window.
+        outermost = i == len(tables) - 1
+        diameter = table.number("diameter_deg", 0.0) if outermost else table.number("diameter_deg")
+        blend = table.number("blend_deg", None)
+        if table.has("area_fraction"):
+            layer = LayerSpec.from_area_fraction(diameter, table.number("area_fraction"), blend)
         else:
-            layer = LayerSpec(
-                diameter, _number(raw, "scale", where, required=False, default=1.0), blend
-            )
+            layer = LayerSpec(diameter, table.number("scale", 1.0), blend)
+        names.append(table.string("name", ""))
+        table.finish()
         layers.append(layer)
-        names.append(str(raw.get("name", "")))
-    on_lost_text = data.get("on_lost", LostGazePolicy.FULL.value)
+    on_lost_text = top.string("on_lost", LostGazePolicy.FULL.value)
     try:
         on_lost = LostGazePolicy(on_lost_text)
     except ValueError:
         choices = ", ".join(p.value for p in LostGazePolicy)
-        raise ConfigError(
-            f"{origin}: on_lost must be one of {choices}, got {on_lost_text!r}"
-        ) from None
-    roi = data.get("region_of_interest", (0.0, 0.0, 1.0, 1.0))
-    if not (
-        isinstance(roi, list | tuple)
-        and len(roi) == 4
-        and all(isinstance(v, int | float) for v in roi)
-    ):
-        raise ConfigError(f"{origin}: region_of_interest must be [x0, y0, x1, y1], got {roi!r}")
-    hole_punch = data.get("hole_punch", True)
-    temporal_aa = data.get("temporal_aa", False)
-    for key, value in (("hole_punch", hole_punch), ("temporal_aa", temporal_aa)):
-        if not isinstance(value, bool):
-            raise ConfigError(f"{origin}: {key} must be true or false, got {value!r}")
-    return FoveationConfig(
-        name=str(data.get("name", default_name)),
-        description=str(data.get("description", "")),
+        raise top.error(f"'on_lost' must be one of {choices}, got {on_lost_text!r}") from None
+    config = FoveationConfig(
+        name=top.string("name", default_name),
+        description=top.string("description", "", empty_ok=True),
         layers=tuple(layers),
         on_lost=on_lost,
-        region_of_interest=tuple(float(v) for v in roi),
-        hole_punch=hole_punch,
-        temporal_aa=temporal_aa,
+        region_of_interest=top.numbers("region_of_interest", 4, (0.0, 0.0, 1.0, 1.0)),
+        hole_punch=top.boolean("hole_punch", True),
+        temporal_aa=top.boolean("temporal_aa", False),
         layer_names=tuple(names) if all(names) else (),
     )
-
-
-def _number(
-    table: dict[str, Any], key: str, where: str, required: bool = True, default: Any = None
-) -> Any:
-    if key not in table:
-        if required:
-            raise ConfigError(f"{where}: missing {key}")
-        return default
-    value = table[key]
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{where}: {key} must be a number, got {value!r}")
-    return float(value)
+    top.finish()
+    return config
 
 
 def config_to_toml(config: FoveationConfig) -> str:
