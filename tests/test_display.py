@@ -376,6 +376,9 @@ def test_malformed_profiles_are_rejected_naming_the_file_and_field(tmp_path, edi
 def test_a_missing_profile_file_is_a_clear_error(tmp_path):
     with pytest.raises(ConfigError, match="nope.toml: no such display profile file"):
         load_profile(tmp_path / "nope.toml")
+    (tmp_path / "dir.toml").mkdir()
+    with pytest.raises(ConfigError, match="dir.toml: cannot read the display profile file"):
+        load_profile(tmp_path / "dir.toml")
 
 
 def test_hmd_command_shows_a_profile(capsys):

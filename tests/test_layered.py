@@ -9,7 +9,7 @@ from foveate.geometry import PixelRect, TangentWindow, View, look_at
 from foveate.gpu import PassQueries, RenderTarget
 from foveate.render import SceneRenderer
 from foveate.render.frame import EyeView, render_frame
-from foveate.render.layered import LayeredRenderer
+from foveate.render.layered import LayeredRenderer, _recently_used
 from foveate.scene.model import Batch, Material, PointLight, Scene
 from foveate.scene.primitives import box, placement, sphere
 from image_checks import identical_fraction, psnr
@@ -203,3 +203,31 @@ def test_hole_punch_also_skips_geometry_behind_the_hole(renderer):
         periphery_instances.append(account.layers[-1].instances_drawn)
     assert periphery_instances[1] < periphery_instances[0]
     assert identical_fraction(images[0], images[1]) >= 0.995
+
+
+class _Buffer:
+    def __init__(self, size):
+        self.size, self.released = size, False
+
+    def release(self):
+        self.released = True
+
+
+def test_exact_size_buffers_keep_only_their_slots_recent_sizes():
+    cache, made = {}, []
+
+    def make(size):
+        made.append(_Buffer(size))
+        return made[-1]
+
+    sizes = [(10, 10), (20, 20), (30, 30), (40, 40), (10, 10), (50, 50)]
+    for size in sizes:
+        assert _recently_used(cache, ("left", 0), size, make).size == size
+    other = _recently_used(cache, ("right", 0), (10, 10), make)
+    assert len(made) == 6  # (10, 10) came back from the cache for the left eye
+    # Four sizes are kept per slot; the least recently used one, (20, 20), was released.
+    assert sorted(size for (slot, size) in cache if slot == ("left", 0)) == [
+        (10, 10), (30, 30), (40, 40), (50, 50)
+    ]
+    assert [b.size for b in made if b.released] == [(20, 20)]
+    assert not other.released and cache[(("right", 0), (10, 10))] is other

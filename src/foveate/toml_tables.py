@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -112,7 +113,9 @@ class TomlTable:
         )
         return values if values is default else tuple(float(v) for v in values)
 
-    def _list(self, key: str, count: int, default: Any, kind: str, item_ok: Any) -> Any:
+    def _list(
+        self, key: str, count: int, default: Any, kind: str, item_ok: Callable[[Any], bool]
+    ) -> Any:
         value = self._take(key, default)
         if value is default:
             return value

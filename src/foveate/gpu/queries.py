@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager, nullcontext
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Literal
 
@@ -92,3 +92,10 @@ class PassQueries:
         self._order.clear()
         self._wall_ns.clear()
         return results
+
+
+def measured(
+    queries: PassQueries | None, name: str, samples: bool = True
+) -> AbstractContextManager[None]:
+    """``queries.measure(name, samples)``, or nothing for a caller measuring nothing."""
+    return queries.measure(name, samples) if queries is not None else nullcontext()

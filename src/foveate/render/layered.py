@@ -4,24 +4,26 @@ of the same eye pose, then upsampled and blended, inner over outer, at display r
 
 from __future__ import annotations
 
-from contextlib import nullcontext
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import moderngl
 import numpy as np
 
 from foveate.foveation.planner import LayerPlan, PlannedLayer
 from foveate.geometry import EyePose, PixelRect, View
-from foveate.gpu.queries import PassQueries
+from foveate.gpu.queries import PassQueries, measured
 from foveate.gpu.targets import RenderTarget
 from foveate.render.renderer import DrawStats, GBuffer, SceneRenderer, ViewPass
 from foveate.render.shaders import shader_source
 from foveate.render.temporal import TemporalResolver, jitter_offset, jittered_window
 
 _MAX_OUTLINES = 8
-# An inner layer's render size changes with its clipping at the window's edges; the
-# G-buffers of this many recent sizes are kept per layer.
-_GBUFFER_SIZES_KEPT = 4
+# A layer's exact-size buffers are kept for this many recent sizes: an inner layer's size
+# changes with its clipping at the window's edges, an outermost layer's with the config
+# (a bench alternates several) and the window.
+_SIZES_KEPT = 4
 _OUTLINE_COLORS = (
     (1.0, 0.85, 0.1, 1.0),  # fovea: yellow
     (0.1, 0.9, 1.0, 1.0),  # central: cyan
@@ -50,6 +52,24 @@ class _LayerJob:
     jitter: tuple[float, float] | None  # sub-pixel offset when temporally accumulated
 
 
+_Buffer = TypeVar("_Buffer", RenderTarget, GBuffer)
+
+
+def _recently_used(
+    cache: dict[tuple[tuple, tuple[int, int]], _Buffer],
+    slot: tuple,
+    size: tuple[int, int],
+    make: Callable[[tuple[int, int]], _Buffer],
+) -> _Buffer:
+    """``cache[(slot, size)]``, made if missing; a slot keeps its ``_SIZES_KEPT`` most
+    recently used sizes and releases the others."""
+    buffer = cache.pop((slot, size), None) or make(size)
+    cache[(slot, size)] = buffer  # dicts keep insertion order: this is now the newest
+    for stale in [key for key in cache if key[0] == slot][:-_SIZES_KEPT]:
+        cache.pop(stale).release()
+    return buffer
+
+
 class LayeredRenderer:
     """Draws layer plans for one or more eyes and composites each into a display image."""
 
@@ -57,10 +77,12 @@ class LayeredRenderer:
         self.renderer = renderer
         self.ctx: moderngl.Context = renderer.ctx
         self.near, self.far = near, far
+        # Inner layers' targets only grow; outermost layers' are exactly their size.
         self._layer_targets: dict[tuple[str, int], RenderTarget] = {}
-        # Each layer has a G-buffer of its own, so that all geometry can go first; keyed
-        # by (eye, layer index, size) in the order of last use.
-        self._gbuffers: dict[tuple[str, int, tuple[int, int]], GBuffer] = {}
+        self._outermost_targets: dict[tuple[tuple, tuple[int, int]], RenderTarget] = {}
+        # Each layer has a G-buffer of its own, exactly its size, so that all geometry can
+        # go first.
+        self._gbuffers: dict[tuple[tuple, tuple[int, int]], GBuffer] = {}
         self._outputs: dict[str, RenderTarget] = {}
         vertex = shader_source("viewport.vert")
         self._composite = self.ctx.program(
@@ -87,7 +109,7 @@ class LayeredRenderer:
         """The display-resolution composite of ``eye`` from the last ``render``."""
         return self._outputs[eye]
 
-    def _target(self, key: tuple, size: tuple[int, int]) -> RenderTarget:
+    def _target(self, key: tuple[str, int], size: tuple[int, int]) -> RenderTarget:
         """A reusable target at least ``size`` big; layers draw into its bottom-left corner."""
         target = self._layer_targets.get(key)
         if target is None or target.size[0] < size[0] or target.size[1] < size[1]:
@@ -139,7 +161,12 @@ class LayeredRenderer:
             elif index == len(plan.layers) - 1:
                 # The outermost layer's size is fixed per config: a target exactly that
                 # size lets the compositor upsample it without clamping its coordinates.
-                target = self._target((eye, "outermost", layer.render_size), layer.render_size)
+                target = _recently_used(
+                    self._outermost_targets,
+                    (eye,),
+                    layer.render_size,
+                    lambda size: RenderTarget(self.ctx, size),
+                )
             else:
                 target = self._target((eye, index), layer.render_size)
             jobs.append(self._layer_job(plan, pose, eye, index, target, frame))
@@ -154,12 +181,7 @@ class LayeredRenderer:
             self._shade(plan, pose, eye, job, queries)
         draws = [LayerDraw(plan.layers[job.index], stats[job.index]) for job in jobs]
         output = self._output_target(eye, plan.display_size)
-        measured = (
-            queries.measure(f"{eye}.composite", samples=False)
-            if queries is not None
-            else nullcontext()
-        )
-        with measured:
+        with measured(queries, f"{eye}.composite", samples=False):
             if not direct:
                 self._composite_layers(plan, eye, output)
             if overlay:
@@ -218,20 +240,13 @@ class LayeredRenderer:
             # Exactly the render size (unlike the colour target, which only grows), so its
             # clear is a whole-buffer clear, which costs next to nothing, rather than a
             # scissored one, which costs a draw. Both are addressed from the bottom left.
-            gbuffer=self._gbuffer((eye, index, layer.render_size)),
+            gbuffer=_recently_used(
+                self._gbuffers, (eye, index), layer.render_size, self.renderer.gbuffer
+            ),
             geometry=ViewPass(view, PixelRect(0, 0, rw, rh), hole, name),
             shading=ViewPass(view, PixelRect(0, top, rw, rh), hole_in_target, name),
             jitter=jitter,
         )
-
-    def _gbuffer(self, key: tuple[str, int, tuple[int, int]]) -> GBuffer:
-        """The G-buffer of a layer's render size, kept for the last few sizes it had."""
-        gbuffer = self._gbuffers.pop(key, None) or self.renderer.gbuffer(key[2])
-        self._gbuffers[key] = gbuffer  # now the most recently used
-        same_layer = [k for k in self._gbuffers if k[:2] == key[:2]]
-        for stale in same_layer[:-_GBUFFER_SIZES_KEPT]:
-            self._gbuffers.pop(stale).release()
-        return gbuffer
 
     def _composite_layers(self, plan: LayerPlan, eye: str, output: RenderTarget) -> None:
         ctx = self.ctx
@@ -316,6 +331,7 @@ class LayeredRenderer:
             self._temporal.release()
         for target in (
             *self._layer_targets.values(),
+            *self._outermost_targets.values(),
             *self._outputs.values(),
             *self._gbuffers.values(),
         ):

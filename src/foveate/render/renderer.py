@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from contextlib import nullcontext
 from dataclasses import dataclass, replace
 
 import moderngl
@@ -33,7 +32,7 @@ from foveate.geometry import (
     orthographic_projection,
     transform_aabbs,
 )
-from foveate.gpu.queries import PassQueries
+from foveate.gpu.queries import PassQueries, measured
 from foveate.render.quality import RenderQuality, render_quality
 from foveate.render.shaders import shader_source
 from foveate.scene.model import Batch, Mesh, Scene, Shading
@@ -95,10 +94,6 @@ def _union(
 def _gl_rect(rect: PixelRect, height: int) -> tuple[int, int, int, int]:
     """A top-left pixel rect as GL's bottom-left (x, y, width, height) in a target this tall."""
     return rect.x, height - rect.y1, rect.width, rect.height
-
-
-def _unmeasured(_name: str, samples: bool = True) -> nullcontext:
-    return nullcontext()
 
 
 def _moved_down(rect: PixelRect, rows: int) -> PixelRect:
@@ -510,7 +505,7 @@ class SceneRenderer:
     def prepare_frame(self, time_s: float, queries: PassQueries | None = None) -> None:
         """View-independent work, once per frame: the sun's shadow map."""
         self._time_s = float(time_s)
-        with queries.measure("shadow", samples=False) if queries is not None else nullcontext():
+        with measured(queries, "shadow", samples=False):
             if not self._static_shadow_ready:
                 self._draw_casters(self._static_shadow[1], dynamic=False)
                 self._static_shadow_ready = True
@@ -648,8 +643,7 @@ class SceneRenderer:
             )
         visible = self._cull(view_proj, hidden)
         drawn_instances = drawn_triangles = 0
-        measured = queries.measure if queries is not None else _unmeasured
-        with measured(f"{view_pass.name}.geometry", samples=False):
+        with measured(queries, f"{view_pass.name}.geometry", samples=False):
             ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             ctx.depth_func = "<"
             program = self.programs["gbuffer"]
@@ -692,8 +686,7 @@ class SceneRenderer:
         rect = viewport or whole
         fh = framebuffer.size[1]
         gl_viewport = _gl_rect(rect, fh)
-        measured = queries.measure if queries is not None else _unmeasured
-        with measured(view_pass.name):
+        with measured(queries, view_pass.name):
             framebuffer.use()
             # Transparent black marks the unshaded hole for temporal accumulation. A view
             # of the whole target clears all of it, though lighting covers the rest: a
