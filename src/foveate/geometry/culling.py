@@ -36,14 +36,22 @@ def transform_aabbs(
 def box_centres_and_halves(
     box_min: np.ndarray, box_max: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Boxes as centres and half extents, the form the frustum tests take."""
+    """Boxes (K, 3) as centres and half extents, the form the frustum tests take.
+
+    Both are (3, K), one row per axis: the tests then work along contiguous rows, which
+    for thousands of boxes is several times faster than reducing across (K, 6) results.
+    """
     box_min = np.asarray(box_min, dtype=np.float64)
     box_max = np.asarray(box_max, dtype=np.float64)
-    return 0.5 * (box_min + box_max), 0.5 * (box_max - box_min)
+    return (
+        np.ascontiguousarray((0.5 * (box_min + box_max)).T),
+        np.ascontiguousarray((0.5 * (box_max - box_min)).T),
+    )
 
 
 def boxes_in_frustum(planes: np.ndarray, centre: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Boolean mask (K,) of boxes that are not entirely outside any plane.
+    """Boolean mask (K,) of boxes (as ``box_centres_and_halves`` gives them) that are not
+    entirely outside any plane.
 
     Conservative: a box straddling a frustum corner may be kept, never a visible one dropped.
     A box is outside a plane when even its corner furthest along the plane's normal is
@@ -61,10 +69,10 @@ def _corners_in_front(
     planes: np.ndarray, centre: np.ndarray, half: np.ndarray, furthest: bool
 ) -> np.ndarray:
     normals = planes[:, :3]
-    distance = centre @ normals.T
-    extent = half @ np.abs(normals).T
+    distance = normals @ centre  # (planes, K)
+    extent = np.abs(normals) @ half
     if furthest:
         distance += extent
     else:
         distance -= extent
-    return np.all(distance >= -planes[:, 3], axis=1)
+    return np.all(distance >= -planes[:, 3:], axis=0)

@@ -35,6 +35,7 @@ from foveate.geometry import (
 from foveate.gpu.queries import PassQueries, measured
 from foveate.render.quality import RenderQuality, render_quality
 from foveate.render.shaders import shader_source
+from foveate.render.submission import BatchLayout, DrawPlanner, DrawSegment
 from foveate.scene.model import Batch, Mesh, Scene, Shading
 
 _SRGB8_ALPHA8 = 0x8C43
@@ -164,10 +165,10 @@ class _MeshBuffers:
 class _GpuBatch:
     """A batch's GPU buffers and what its culling works on.
 
-    An instanced batch culls instances: the visible ones are uploaded nearest first, so
-    depth testing rejects early, each with the level of detail its size on screen asks
-    for. A single big mesh (terrain, water) is split into spatial clusters instead, drawn
-    as index ranges, so a small layer does not draw all of it.
+    An instanced batch culls instances: per view the visible ones are uploaded in the
+    order the draw planner gives (nearest first, per level of detail). A single big mesh
+    (terrain, water) is split into spatial clusters instead, drawn as index ranges, so a
+    small layer does not draw all of it.
     """
 
     def __init__(self, renderer: SceneRenderer, batch: Batch) -> None:
@@ -183,9 +184,6 @@ class _GpuBatch:
         self.texture = renderer.texture_for(batch.material.texture)
         self.meshes = [_MeshBuffers(ctx, batch.mesh, indices)]
         self.meshes += [_MeshBuffers(ctx, mesh, mesh.indices) for mesh, _ in batch.lods]
-        self.lod_pixels = np.array([size for _, size in batch.lods])
-        self._lod_pixels_sq = self.lod_pixels.astype(np.float64) ** 2
-        self._measure_instances()
         self.shadow_vao = self.meshes[0].vertex_array(
             ctx, renderer.programs["depth"], self.all_instances
         )
@@ -214,67 +212,28 @@ class _GpuBatch:
         self.batch = batch
         self.rows = _instance_rows(batch.matrices, batch.tints)
         self.all_instances.write(self.rows.tobytes())
-        self._measure_instances()
 
-    def _measure_instances(self) -> None:
-        """Instance centres (for the nearest-first order) and sizes (for the level of detail)."""
-        lo, hi = self.batch.world_bounds
-        self._centres = 0.5 * (lo + hi)
-        self._extents = np.linalg.norm(hi - lo, axis=1)
-
-    def draw_visible(
-        self, eye: np.ndarray, mask: np.ndarray, pixels_per_tangent: float
-    ) -> tuple[int, int]:
-        """Draw the visible part; returns (instances drawn, triangles drawn).
-
-        ``pixels_per_tangent`` is the view's resolution, which picks the levels of detail.
-        """
-        if self.clustered:
-            return 1, self._draw_clusters(mask)
-        visible = np.flatnonzero(mask)
-        if len(visible) > 1 or len(self.lod_pixels):
-            # Nearest first, so that the depth test rejects what lies behind early.
-            offset = self._centres[visible] - eye
-            distance_sq = np.einsum("ij,ij->i", offset, offset)
-            order = np.argsort(distance_sq)
-            visible, distance_sq = visible[order], distance_sq[order]
-        if not len(self.lod_pixels):
-            return len(visible), self._draw_instances(0, visible)
-        # Level = how many LOD sizes the instance's on-screen size falls below, compared
-        # squared: (extent / distance * pixels_per_tangent)^2 < size^2.
-        on_screen_sq = (self._extents[visible] * pixels_per_tangent) ** 2 / np.maximum(
-            distance_sq, 1e-12
+    def layout(self) -> BatchLayout:
+        """What the draw planner needs to know about this batch."""
+        return BatchLayout(
+            instances=self.batch.instance_count,
+            triangles=tuple(mesh.triangles for mesh in self.meshes),
+            lod_pixels=tuple(size for _, size in self.batch.lods),
+            cluster_first=self.cluster_first,
+            cluster_count=self.cluster_count,
         )
-        level = (on_screen_sq[:, None] < self._lod_pixels_sq[None, :]).sum(axis=1)
-        triangles = 0
-        for index in range(len(self.meshes)):
-            triangles += self._draw_instances(index, visible[level == index])
-        return len(visible), triangles
 
-    def _draw_instances(self, mesh_index: int, instances: np.ndarray) -> int:
-        """Draw the given instances with one mesh (a level of detail); returns the triangles."""
-        if len(instances) == 0:
-            return 0
-        buffer = self.visible_instances[mesh_index]
-        buffer.orphan()
-        buffer.write(self.rows[instances].tobytes())
-        self.geometry_vaos[mesh_index].render(moderngl.TRIANGLES, instances=len(instances))
-        return len(instances) * self.meshes[mesh_index].triangles
-
-    def _draw_clusters(self, mask: np.ndarray) -> int:
-        """One draw per run of consecutive visible clusters; returns the triangles drawn."""
-        edges = np.diff(np.r_[0, mask.astype(np.int8), 0])
-        triangles = 0
-        for start, stop in zip(
-            np.flatnonzero(edges == 1), np.flatnonzero(edges == -1), strict=True
-        ):
-            first = int(self.cluster_first[start])
-            count = int(self.cluster_first[stop - 1] + self.cluster_count[stop - 1]) - first
+    def draw(self, segment: DrawSegment, rows: np.ndarray) -> None:
+        """One planned draw; ``rows`` are the view's instance rows in drawing order."""
+        if segment.clustered:
             self.geometry_vaos[0].render(
-                moderngl.TRIANGLES, vertices=count, first=first, instances=1
+                moderngl.TRIANGLES, vertices=segment.count, first=segment.first, instances=1
             )
-            triangles += count // 3
-        return triangles
+            return
+        buffer = self.visible_instances[segment.mesh]
+        buffer.orphan()
+        buffer.write(rows[segment.first : segment.first + segment.count])
+        self.geometry_vaos[segment.mesh].render(moderngl.TRIANGLES, instances=segment.count)
 
     def release(self) -> None:
         for obj in (
@@ -347,6 +306,12 @@ class SceneRenderer:
         self._depth_copy_vao = ctx.vertex_array(self.programs["depth_copy"], [])
         self._batches = [_GpuBatch(self, batch) for batch in scene.batches]
         self._gather_cull_bounds()
+        # Every instance's attribute rows, batch after batch, as the planner numbers them.
+        self._instance_rows = np.concatenate([b.rows for b in self._batches])
+        self._first_row = np.cumsum([0] + [b.instance_count for b in scene.batches])
+        self._planner = DrawPlanner(
+            [b.layout() for b in self._batches], *self._instance_sizes(scene.batches)
+        )
         self._shared_gbuffer: GBuffer | None = None
 
         size = self.quality.shadow_map_size
@@ -500,7 +465,10 @@ class SceneRenderer:
         gpu_batch.move(batch)
         start, stop = self._cull_slices[batch_index]
         centre, half = box_centres_and_halves(*gpu_batch.cull_bounds())
-        self._cull_centre[start:stop], self._cull_half[start:stop] = centre, half
+        self._cull_centre[:, start:stop], self._cull_half[:, start:stop] = centre, half
+        first = self._first_row[batch_index]
+        self._instance_rows[first : first + batch.instance_count] = gpu_batch.rows
+        self._planner.move(batch_index, *self._instance_sizes([batch]))
 
     def prepare_frame(self, time_s: float, queries: PassQueries | None = None) -> None:
         """View-independent work, once per frame: the sun's shadow map."""
@@ -641,8 +609,10 @@ class SceneRenderer:
                 view.near,
                 view.far,
             )
-        visible = self._cull(view_proj, hidden)
-        drawn_instances = drawn_triangles = 0
+        draws = self._planner.plan(
+            self._cull(view_proj, hidden), view.pose.position, pixels_per_tangent
+        )
+        rows = self._instance_rows[draws.rows]
         with measured(queries, f"{view_pass.name}.geometry", samples=False):
             ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
             ctx.depth_func = "<"
@@ -650,22 +620,22 @@ class SceneRenderer:
             program["u_view_proj"].write(_gl_matrix(view_proj))
             self._set(program, "u_camera_pos", tuple(view.pose.position))
             self._set(program, "u_camera_forward", forward)
-            for gpu_batch, mask in visible:
-                material = gpu_batch.batch.material
-                self._set(program, "u_base_color", material.base_color)
-                self._set(program, "u_roughness", material.roughness)
-                self._set(program, "u_metallic", material.metallic)
-                self._set(program, "u_shading", _SHADING_ID[material.shading])
-                gpu_batch.texture.use(location=0)
-                instances, triangles = gpu_batch.draw_visible(
-                    view.pose.position, mask, pixels_per_tangent
-                )
-                drawn_instances += instances
-                drawn_triangles += triangles
+            current = None
+            for segment in draws.segments:
+                gpu_batch = self._batches[segment.batch]
+                if segment.batch != current:
+                    current = segment.batch
+                    material = gpu_batch.batch.material
+                    self._set(program, "u_base_color", material.base_color)
+                    self._set(program, "u_roughness", material.roughness)
+                    self._set(program, "u_metallic", material.metallic)
+                    self._set(program, "u_shading", _SHADING_ID[material.shading])
+                    gpu_batch.texture.use(location=0)
+                gpu_batch.draw(segment, rows)
         return DrawStats(
-            instances_drawn=drawn_instances,
-            instances_culled=self.scene.instance_count - drawn_instances,
-            triangles=drawn_triangles,
+            instances_drawn=draws.instances,
+            instances_culled=self.scene.instance_count - draws.instances,
+            triangles=draws.triangles,
         )
 
     def shade(
@@ -705,14 +675,12 @@ class SceneRenderer:
             self.shadow_map.use(location=3)
             self._lighting_vao.render(moderngl.TRIANGLES, vertices=3)
 
-    def _cull(
-        self, view_proj: np.ndarray, hidden: View | None = None
-    ) -> list[tuple[_GpuBatch, np.ndarray]]:
-        """Batches with something in the view, and the mask of their visible cull units.
+    def _cull(self, view_proj: np.ndarray, hidden: View | None = None) -> np.ndarray:
+        """The mask of cull units (instances and clusters, batch after batch) in the view.
 
-        One vectorized test over every instance and cluster of the scene per view. Units
-        wholly inside the ``hidden`` sub-view (a hole a finer layer covers), in front of
-        its near plane, are dropped too.
+        One vectorized test over every unit of the scene per view. Units wholly inside the
+        ``hidden`` sub-view (a hole a finer layer covers), in front of its near plane, are
+        dropped too.
         """
         mask = boxes_in_frustum(frustum_planes(view_proj), self._cull_centre, self._cull_half)
         if hidden is not None:
@@ -720,15 +688,10 @@ class SceneRenderer:
             sides_and_near = frustum_planes(hidden.view_projection())[:5]
             in_view = np.flatnonzero(mask)
             behind = boxes_inside_frustum(
-                sides_and_near, self._cull_centre[in_view], self._cull_half[in_view]
+                sides_and_near, self._cull_centre[:, in_view], self._cull_half[:, in_view]
             )
             mask[in_view[behind]] = False
-        visible = []
-        for gpu_batch, (start, stop) in zip(self._batches, self._cull_slices, strict=True):
-            batch_mask = mask[start:stop]
-            if batch_mask.any():
-                visible.append((gpu_batch, batch_mask))
-        return visible
+        return mask
 
     def _gather_cull_bounds(self) -> None:
         bounds = [b.cull_bounds() for b in self._batches]
@@ -737,6 +700,14 @@ class SceneRenderer:
         )
         ends = np.cumsum([len(lo) for lo, _ in bounds])
         self._cull_slices = list(zip(np.r_[0, ends[:-1]], ends, strict=True))
+
+    @staticmethod
+    def _instance_sizes(batches: Sequence[Batch]) -> tuple[np.ndarray, np.ndarray]:
+        """Instance bounding-box centres (for the nearest-first order) and diagonals (for
+        the level of detail), batch after batch."""
+        lo = np.concatenate([b.world_bounds[0] for b in batches])
+        hi = np.concatenate([b.world_bounds[1] for b in batches])
+        return 0.5 * (lo + hi), np.linalg.norm(hi - lo, axis=1)
 
     def _set_view_uniforms(
         self, view: View, view_proj: np.ndarray, gl_viewport: tuple[int, int, int, int]
