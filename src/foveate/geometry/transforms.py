@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -17,22 +18,31 @@ from foveate.geometry.window import TangentWindow
 
 @dataclass(frozen=True, eq=False)
 class EyePose:
-    """Where an eye is and which way it looks; the eye looks down its local -Z axis."""
+    """Where an eye is and which way it looks; the eye looks down its local -Z axis.
+
+    Its arrays are read-only, so the matrices derived from them are computed once: a
+    foveated frame asks each eye pose for them in every layer.
+    """
 
     position: np.ndarray = field(default_factory=lambda: np.zeros(3))
     orientation: np.ndarray = field(default_factory=lambda: IDENTITY_QUAT.copy())
 
     def __post_init__(self) -> None:
-        position = np.asarray(self.position, dtype=np.float64).reshape(3)
+        position = np.array(self.position, dtype=np.float64).reshape(3)
         if not np.all(np.isfinite(position)):
             raise ValueError(f"eye position must be finite, got {position.tolist()}")
+        orientation = quat_normalize(self.orientation)
+        for array in (position, orientation):
+            array.setflags(write=False)
         object.__setattr__(self, "position", position)
-        object.__setattr__(self, "orientation", quat_normalize(self.orientation))
+        object.__setattr__(self, "orientation", orientation)
 
-    @property
+    @cached_property
     def rotation(self) -> np.ndarray:
         """3x3 matrix taking eye-frame directions to world directions."""
-        return quat_to_matrix(self.orientation)
+        rotation = quat_to_matrix(self.orientation)
+        rotation.setflags(write=False)
+        return rotation
 
     def world_matrix(self) -> np.ndarray:
         m = np.eye(4)
@@ -122,7 +132,13 @@ class View:
         return off_axis_projection(self.window, self.near, self.far)
 
     def view_projection(self) -> np.ndarray:
-        return self.projection() @ self.pose.view_matrix()
+        return self._view_projection
+
+    @cached_property
+    def _view_projection(self) -> np.ndarray:
+        matrix = self.projection() @ self.pose.view_matrix()
+        matrix.setflags(write=False)
+        return matrix
 
     def with_window(self, window: TangentWindow) -> View:
         """The same eye looking through another window of its image plane (a layer)."""

@@ -182,6 +182,12 @@ class _GpuBatch:
         self.rows = _instance_rows(batch.matrices, batch.tints)
         self.all_instances = ctx.buffer(self.rows.tobytes())
         self.texture = renderer.texture_for(batch.material.texture)
+        material = batch.material
+        # The G-buffer pass's u_base_color and u_material (roughness, metallic, shading id).
+        self.material_uniforms = (
+            tuple(material.base_color),
+            (material.roughness, material.metallic, _SHADING_ID[material.shading]),
+        )
         self.meshes = [_MeshBuffers(ctx, batch.mesh, indices)]
         self.meshes += [_MeshBuffers(ctx, mesh, mesh.indices) for mesh, _ in batch.lods]
         self.shadow_vao = self.meshes[0].vertex_array(
@@ -625,11 +631,9 @@ class SceneRenderer:
                 gpu_batch = self._batches[segment.batch]
                 if segment.batch != current:
                     current = segment.batch
-                    material = gpu_batch.batch.material
-                    self._set(program, "u_base_color", material.base_color)
-                    self._set(program, "u_roughness", material.roughness)
-                    self._set(program, "u_metallic", material.metallic)
-                    self._set(program, "u_shading", _SHADING_ID[material.shading])
+                    base_color, material = gpu_batch.material_uniforms
+                    self._set(program, "u_base_color", base_color)
+                    self._set(program, "u_material", material)
                     gpu_batch.texture.use(location=0)
                 gpu_batch.draw(segment, rows)
         return DrawStats(

@@ -7,9 +7,9 @@ in vec2 v_uv;
 in vec4 v_tint;
 
 uniform vec4 u_base_color;
-uniform float u_roughness;
-uniform float u_metallic;
-uniform float u_shading;      // 1 standard, 2 water, 3 emissive (0 is the sky)
+// Roughness, metallic, shading model (1 standard, 2 water, 3 emissive; 0 is the sky):
+// one uniform, so that switching materials costs the CPU one call rather than three.
+uniform vec3 u_material;
 uniform sampler2D u_albedo;   // sRGB texture, white 1x1 when the material has none
 uniform vec3 u_camera_pos;
 uniform vec3 u_camera_forward;
@@ -23,7 +23,7 @@ void main() {
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
     vec4 base = u_base_color * v_tint * texture(u_albedo, v_uv);
-    g_albedo = vec4(sqrt(base.rgb), u_roughness);
-    g_normal = vec4(n, u_shading + 0.5 * u_metallic);
+    g_albedo = vec4(sqrt(base.rgb), u_material.x);
+    g_normal = vec4(n, u_material.z + 0.5 * u_material.y);
     g_depth = dot(v_world - u_camera_pos, u_camera_forward);
 }
