@@ -237,8 +237,11 @@ class _GpuBatch:
             )
             return
         buffer = self.visible_instances[segment.mesh]
-        buffer.orphan()
-        buffer.write(rows[segment.first : segment.first + segment.count])
+        data = rows[segment.first : segment.first + segment.count]
+        # A fresh store, so no earlier view's draws still reading the old one are waited
+        # on; sized to the rows, since allocating the whole batch's size each time costs.
+        buffer.orphan(data.nbytes)
+        buffer.write(data)
         self.geometry_vaos[segment.mesh].render(moderngl.TRIANGLES, instances=segment.count)
 
     def release(self) -> None:
@@ -328,8 +331,12 @@ class SceneRenderer:
         size = self.quality.shadow_map_size
         self._shadow_dirty: tuple[int, int, int, int] | None = (0, 0, size, size)
         self.light_view_proj = self._fit_sun_projection()
-        self._lights = np.array([p.position for p in scene.point_lights], dtype=np.float64).reshape(
-            -1, 3
+        lights = scene.point_lights
+        self._lights = np.array([p.position for p in lights], dtype=np.float64).reshape(-1, 3)
+        # Each light's uniform rows: position and radius; colour times intensity.
+        self._light_rows = (
+            np.array([(*p.position, p.radius) for p in lights], "f4").reshape(-1, 4),
+            np.array([np.asarray(p.color) * p.intensity for p in lights], "f4").reshape(-1, 3),
         )
         self._time_s = 0.0
         self._set_scene_uniforms()
@@ -732,13 +739,11 @@ class SceneRenderer:
         n = self.quality.point_lights
         if n == 0:
             return None
-        lights = self.scene.point_lights
-        order = np.argsort(np.linalg.norm(self._lights - position, axis=1))[:n] if lights else []
+        all_position_radius, all_color = self._light_rows
+        order = np.argsort(np.linalg.norm(self._lights - position, axis=1))[:n]
         position_radius = np.zeros((n, 4), "f4")
         color = np.zeros((n, 3), "f4")
         position_radius[:, 3] = 1.0
-        for slot, index in enumerate(order):
-            light = lights[index]
-            position_radius[slot] = (*light.position, light.radius)
-            color[slot] = np.asarray(light.color) * light.intensity
+        position_radius[: len(order)] = all_position_radius[order]
+        color[: len(order)] = all_color[order]
         return position_radius.tobytes(), color.tobytes()
