@@ -197,3 +197,19 @@ def test_boxes_wholly_inside_a_frustum():
     assert boxes_inside_frustum(planes, *boxes).tolist() == [True, False, False]
     # A box straddling a side plane is in the frustum but not inside it.
     assert boxes_in_frustum(planes, *boxes).tolist() == [True, True, False]
+
+
+def test_eye_pose_is_immutable_so_its_matrices_are_computed_once():
+    position = np.array([1.0, 2.0, 3.0])
+    pose = EyePose(position, quat_from_yaw_pitch(40.0, 10.0, 3.0))
+    position[0] = 99.0  # the caller's array is copied, not kept
+    assert pose.position.tolist() == [1.0, 2.0, 3.0]
+    with pytest.raises(ValueError, match="read-only"):
+        pose.position[0] = 5.0
+    with pytest.raises(ValueError, match="read-only"):
+        pose.rotation[0, 0] = 5.0
+    assert pose.rotation is pose.rotation
+    assert np.allclose(pose.rotation, quat_to_matrix(pose.orientation))
+    view = View(pose, TangentWindow(-1, 1, -1, 1))
+    assert view.view_projection() is view.view_projection()
+    assert np.allclose(view.view_projection(), view.projection() @ pose.view_matrix())

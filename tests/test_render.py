@@ -133,3 +133,25 @@ def test_dynamic_batch_moves_and_casts_its_shadow(gl, village):
 def test_no_gl_gives_an_install_hint():
     with pytest.raises(GpuUnavailableError, match="libegl-mesa0"):
         create_headless_context(backend="no-such-backend")
+
+
+def test_lighting_gets_the_nearest_point_lights_padded_with_dark_ones(gl, village):
+    from dataclasses import replace
+
+    from foveate.scene.model import PointLight
+
+    lights = (
+        PointLight((0.0, 0.0, -30.0), color=(1.0, 0.0, 0.0), radius=5.0, intensity=2.0),
+        PointLight((0.0, 0.0, -3.0), color=(0.0, 1.0, 0.0), radius=6.0, intensity=3.0),
+        PointLight((0.0, 0.0, -10.0), color=(0.0, 0.0, 1.0), radius=7.0, intensity=4.0),
+    )
+    scene = replace(village.scene, point_lights=lights)
+    renderer = SceneRenderer(gl, scene, "medium")  # 8 lights a pixel: 3 real, 5 dark
+    position_radius, color = renderer._nearest_lights(np.zeros(3))
+    position_radius = np.frombuffer(position_radius, "f4").reshape(-1, 4)
+    color = np.frombuffer(color, "f4").reshape(-1, 3)
+    assert position_radius.shape == (8, 4) and color.shape == (8, 3)
+    assert position_radius[:3].tolist() == [[0, 0, -3, 6], [0, 0, -10, 7], [0, 0, -30, 5]]
+    assert color[:3].tolist() == [[0, 3, 0], [0, 0, 4], [2, 0, 0]]
+    assert np.all(color[3:] == 0) and np.all(position_radius[3:, 3] == 1)
+    renderer.release()
