@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from foveate.geometry import TangentWindow, View
+from foveate.geometry import EyePose, TangentWindow, View
 from foveate.gpu import GpuUnavailableError, PassQueries, RenderTarget, create_headless_context
 from foveate.render import QUALITY_LEVELS, SceneRenderer
 from foveate.scene.canal import build_canal_village
@@ -154,4 +154,36 @@ def test_lighting_gets_the_nearest_point_lights_padded_with_dark_ones(gl, villag
     assert position_radius[:3].tolist() == [[0, 0, -3, 6], [0, 0, -10, 7], [0, 0, -30, 5]]
     assert color[:3].tolist() == [[0, 3, 0], [0, 0, 4], [2, 0, 0]]
     assert np.all(color[3:] == 0) and np.all(position_radius[3:, 3] == 1)
+    renderer.release()
+
+
+def test_moved_instances_of_an_instanced_batch_are_drawn_where_they_went(gl):
+    from foveate.scene.model import Batch, Material, Scene
+    from foveate.scene.primitives import box
+
+    ground = Batch(box((40.0, 0.2, 40.0)), Material(name="ground"), placement([0.0, -2.0, -10.0]))
+    cubes = Batch(
+        box((1.0, 1.0, 1.0)),
+        Material(base_color=(0.9, 0.1, 0.1, 1.0), name="cubes"),
+        placement(np.array([[-1.5, 0.0, -6.0], [1.5, 0.0, -6.0]])),
+        name="cubes",
+    )
+    renderer = SceneRenderer(gl, Scene((ground, cubes)), "low", dynamic_batches=(1,))
+    view = View(EyePose(), TangentWindow.symmetric(60.0, 1.0))
+    target = RenderTarget(gl, (64, 64))
+
+    def red_columns() -> np.ndarray:
+        renderer.prepare_frame(0.0)
+        stats = renderer.draw(target.framebuffer, view)
+        image = target.read().astype(int)
+        red = (image[..., 0] > 120) & (image[..., 1] < 80)
+        return np.flatnonzero(red.any(axis=0)), stats
+
+    columns, stats = red_columns()
+    assert stats.instances_drawn == 3 and columns.min() < 24 and columns.max() > 40
+    # Both cubes move to the right of the view: the left one must not stay drawn.
+    renderer.set_instances(1, placement(np.array([[1.0, 0.0, -6.0], [2.0, 0.0, -6.0]])))
+    columns, _ = red_columns()
+    assert columns.size and columns.min() > 32
+    target.release()
     renderer.release()
