@@ -187,3 +187,35 @@ def test_moved_instances_of_an_instanced_batch_are_drawn_where_they_went(gl):
     assert columns.size and columns.min() > 32
     target.release()
     renderer.release()
+
+
+def test_chunked_terrain_draws_fewer_triangles_for_the_same_picture(gl, village):
+    from dataclasses import replace
+
+    batches = village.scene.batches
+    terrain = next(i for i, b in enumerate(batches) if b.name == "terrain")
+    assert len(batches[terrain].chunks.levels) > 1
+    unchunked = tuple(replace(b, chunks=None) if i == terrain else b for i, b in enumerate(batches))
+    full_detail = replace(village.scene, batches=unchunked)
+    size = (640, 512)
+    view = View(village.viewpoint("start"), TangentWindow.symmetric(76.0, 1.25))
+    images, triangles = [], []
+    for scene in (full_detail, village.scene):
+        renderer = SceneRenderer(gl, scene, "low")
+        target = RenderTarget(gl, size)
+        renderer.prepare_frame(0.0)
+        triangles.append(renderer.draw(target.framebuffer, view).triangles)
+        images.append(target.read())
+        target.release()
+        renderer.release()
+    # Far chunks are drawn coarser: each level strays at most a pixel from the full surface.
+    assert triangles[1] < triangles[0] - 5000
+    close = np.abs(images[0][..., :3].astype(int) - images[1][..., :3].astype(int)).max(-1) <= 8
+    assert close.mean() >= 0.995
+    assert psnr(images[0], images[1]) >= 40.0
+
+
+def test_a_terrain_with_levels_of_detail_cannot_be_dynamic(gl, village):
+    terrain = next(i for i, b in enumerate(village.scene.batches) if b.name == "terrain")
+    with pytest.raises(ValueError, match="chunked levels of detail: it cannot be dynamic"):
+        SceneRenderer(gl, village.scene, "low", dynamic_batches=(terrain,))

@@ -118,3 +118,62 @@ def test_moved_instances_are_ordered_by_their_new_place():
 def test_a_mask_of_the_wrong_size_is_rejected():
     with pytest.raises(ValueError, match="mask of 12 cull units"):
         _planner().plan(np.ones(5, bool), np.zeros(3), 1000.0)
+
+
+def _terrain_planner():
+    # A plain instanced batch, then 4 clusters in a row along -z, 10 m apart, each with a
+    # full level (6 indices) and a coarse one (3 indices, stored after the full ones) that
+    # strays 0.5 m from the surface, tolerated up to 2 px; then a clustered batch
+    # without levels.
+    boxes = np.array(
+        [[[-5, 0, -10 * i - 10] for i in range(4)], [[5, 1, -10 * i] for i in range(4)]],
+        dtype=float,
+    )
+    layouts = [
+        BatchLayout(instances=1, triangles=(1,)),
+        BatchLayout(
+            instances=1,
+            triangles=(8,),
+            cluster_first=np.array([[0, 6, 12, 18], [24, 27, 30, 33]]),
+            cluster_count=np.array([[6, 6, 6, 6], [3, 3, 3, 3]]),
+            cluster_error=np.array([[0.0] * 4, [0.5] * 4]),
+            error_pixels=2.0,
+            cluster_boxes=boxes,
+        ),
+        BatchLayout(1, (2,), cluster_first=np.array([0, 3]), cluster_count=np.array([3, 3])),
+    ]
+    return DrawPlanner(layouts, np.zeros((3, 3)), np.ones(3))
+
+
+def test_clusters_take_the_coarsest_level_whose_error_is_within_the_tolerated_pixels():
+    planner = _terrain_planner()
+    visible = np.r_[False, True, True, True, True, True, True]
+    # The clusters' boxes begin 0, 10, 20 and 30 m from the eye. At 100 px per unit
+    # tangent the coarse level's 0.5 m spans 50 px / distance: within 2 px from 25 m on.
+    draws = planner.plan(visible, np.zeros(3), 100.0)
+    assert [(s.batch, s.first, s.count) for s in draws.segments] == [
+        (1, 0, 18),  # clusters 0-2, full
+        (1, 33, 3),  # cluster 3, coarse
+        (2, 0, 6),  # the batch without levels: always full
+    ]
+    assert draws.triangles == (18 + 3 + 6) // 3
+    # A coarser view tolerates the coarse level sooner: from 12.5 m at 50 px per tangent.
+    coarse = planner.plan(visible, np.zeros(3), 50.0)
+    assert [(s.first, s.count) for s in coarse.segments[:2]] == [(0, 12), (30, 6)]
+
+
+def test_an_eye_inside_a_clusters_box_draws_it_in_full():
+    planner = _terrain_planner()
+    visible = np.r_[False, True, False, False, False, False, False]
+    draws = planner.plan(visible, np.array([0.0, 0.5, -5.0]), 1e-3)
+    assert [(s.first, s.count) for s in draws.segments] == [(0, 6)]
+
+
+def test_clusters_with_levels_need_their_errors_and_boxes():
+    with pytest.raises(ValueError, match="need their errors and boxes"):
+        BatchLayout(
+            1,
+            (2,),
+            cluster_first=np.array([[0], [3]]),
+            cluster_count=np.array([[3], [3]]),
+        )

@@ -36,7 +36,7 @@ from foveate.gpu.queries import PassQueries, measured
 from foveate.render.quality import RenderQuality, render_quality
 from foveate.render.shaders import shader_source
 from foveate.render.submission import BatchLayout, DrawPlanner, DrawSegment
-from foveate.scene.model import Batch, Mesh, Scene, Shading
+from foveate.scene.model import Batch, Chunks, Mesh, Scene, Shading
 
 _SRGB8_ALPHA8 = 0x8C43
 _VERTEX_FORMAT = ("3f 3f 2f", "in_position", "in_normal", "in_uv")
@@ -105,22 +105,22 @@ def _gl_matrix(m: np.ndarray) -> bytes:
     return np.ascontiguousarray(m.T, dtype="f4").tobytes()
 
 
-def _clusters(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Regroup a big mesh's triangles into spatial clusters that can be culled one by one.
+def _clusters(mesh: Mesh) -> Chunks:
+    """Regroup a big mesh's triangles into spatial clusters that can be culled one by one:
+    chunks with a single, full level of detail.
 
-    Returns the reordered indices, each cluster's first index and index count, and the
-    clusters' local bounds (min, max stacked as (2, C, 3)). Clusters are cells of a grid
-    over the mesh's horizontal extent, in serpentine order so that neighbouring visible
-    cells make one contiguous index range.
+    Clusters are cells of a grid over the mesh's horizontal extent, in serpentine order so
+    that neighbouring visible cells make one contiguous index range.
     """
     triangles = mesh.indices.reshape(-1, 3)
     if len(triangles) <= _CLUSTER_TRIANGLES:
         lo, hi = mesh.bounds
-        return (
-            mesh.indices,
-            np.array([0]),
-            np.array([mesh.indices.size]),
-            np.stack([lo[None], hi[None]]),
+        return Chunks(
+            levels=(mesh.indices,),
+            first=np.array([[0]]),
+            count=np.array([[mesh.indices.size]]),
+            error=np.zeros((1, 1)),
+            bounds=np.stack([lo[None], hi[None]]),
         )
     centroids = mesh.positions[triangles].mean(axis=1)
     side = math.ceil(math.sqrt(len(triangles) / _CLUSTER_TRIANGLES))
@@ -134,7 +134,13 @@ def _clusters(mesh: Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     corners = mesh.positions[triangles[order]].reshape(-1, 9, order="C").reshape(-1, 3, 3)
     tri_lo, tri_hi = corners.min(axis=1), corners.max(axis=1)
     bounds = np.stack([np.minimum.reduceat(tri_lo, starts), np.maximum.reduceat(tri_hi, starts)])
-    return triangles[order].reshape(-1), starts * 3, counts * 3, bounds.astype(np.float64)
+    return Chunks(
+        levels=(triangles[order].reshape(-1),),
+        first=starts[None] * 3,
+        count=counts[None] * 3,
+        error=np.zeros((1, len(starts))),
+        bounds=bounds,
+    )
 
 
 class _MeshBuffers:
@@ -176,9 +182,11 @@ class _GpuBatch:
         self.ctx = ctx
         self.batch = batch
         self.clustered = batch.instance_count == 1
-        indices, self.cluster_first, self.cluster_count, self._cluster_bounds = (
-            _clusters(batch.mesh) if self.clustered else (batch.mesh.indices, None, None, None)
-        )
+        indices, self.chunks = batch.mesh.indices, None
+        if self.clustered:
+            # Every level's triangles in one index buffer, level after level.
+            self.chunks = batch.chunks or _clusters(batch.mesh)
+            indices = np.concatenate(self.chunks.levels)
         self.rows = _instance_rows(batch.matrices, batch.tints)
         self.all_instances = ctx.buffer(self.rows.tobytes())
         self.texture = renderer.texture_for(batch.material.texture)
@@ -210,9 +218,7 @@ class _GpuBatch:
         """World AABBs of what this batch culls: its clusters or its instances."""
         if not self.clustered:
             return self.batch.world_bounds
-        return transform_aabbs(
-            self._cluster_bounds[0], self._cluster_bounds[1], self.batch.matrices
-        )
+        return transform_aabbs(self.chunks.bounds[0], self.chunks.bounds[1], self.batch.matrices)
 
     def move(self, batch: Batch) -> None:
         self.batch = batch
@@ -221,12 +227,23 @@ class _GpuBatch:
 
     def layout(self) -> BatchLayout:
         """What the draw planner needs to know about this batch."""
+        if not self.clustered:
+            return BatchLayout(
+                instances=self.batch.instance_count,
+                triangles=tuple(mesh.triangles for mesh in self.meshes),
+                lod_pixels=tuple(size for _, size in self.batch.lods),
+            )
+        chunks = self.chunks
+        # Ranges into the index buffer, which holds the levels one after another.
+        level_start = np.cumsum([0] + [level.size for level in chunks.levels[:-1]])
         return BatchLayout(
-            instances=self.batch.instance_count,
-            triangles=tuple(mesh.triangles for mesh in self.meshes),
-            lod_pixels=tuple(size for _, size in self.batch.lods),
-            cluster_first=self.cluster_first,
-            cluster_count=self.cluster_count,
+            instances=1,
+            triangles=(self.batch.mesh.triangle_count,),
+            cluster_first=chunks.first + level_start[:, None],
+            cluster_count=chunks.count,
+            cluster_error=chunks.error,
+            error_pixels=chunks.error_pixels,
+            cluster_boxes=np.stack(self.cull_bounds()),
         )
 
     def draw(self, segment: DrawSegment, rows: np.ndarray) -> None:
@@ -288,6 +305,14 @@ class SceneRenderer:
         self.dynamic_batches = frozenset(dynamic_batches)
         if not self.dynamic_batches <= set(range(len(scene.batches))):
             raise ValueError(f"dynamic batch indices {sorted(dynamic_batches)} not in the scene")
+        for index in self.dynamic_batches:
+            chunks = scene.batches[index].chunks
+            if chunks is not None and len(chunks.levels) > 1:
+                # Its chunks' levels are picked by their distance, from boxes that stay put.
+                raise ValueError(
+                    f"batch {scene.batches[index].name!r} has chunked levels of detail: "
+                    "it cannot be dynamic"
+                )
         self.quality = render_quality(quality)
         defines = self.quality.defines()
         surface = shader_source("surface.vert", defines)
@@ -525,8 +550,11 @@ class SceneRenderer:
         depth["u_view_proj"].write(_gl_matrix(self.light_view_proj))
         for index, gpu_batch in enumerate(self._batches):
             if gpu_batch.batch.casts_shadow and (index in self.dynamic_batches) == dynamic:
+                # The full mesh only: a chunked one's coarser levels follow it.
                 gpu_batch.shadow_vao.render(
-                    moderngl.TRIANGLES, instances=gpu_batch.batch.instance_count
+                    moderngl.TRIANGLES,
+                    vertices=gpu_batch.batch.mesh.indices.size,
+                    instances=gpu_batch.batch.instance_count,
                 )
         ctx.polygon_offset = (0.0, 0.0)
         framebuffer.scissor = None

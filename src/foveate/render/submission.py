@@ -8,7 +8,10 @@ together, what drawing the view takes:
 - each visible instance's level of detail (its size on screen against the batch's LOD
   sizes) and the order the instances are drawn in: by batch, then level of detail, then
   nearest first, so that depth testing rejects what lies behind early;
-- the runs of consecutive visible clusters of each clustered mesh, one index range each.
+- each visible cluster's level of detail, where a clustered mesh has levels (terrain): the
+  coarsest whose error, at the cluster's distance, spans at most the tolerated pixels;
+- the runs of consecutive visible clusters of each clustered mesh at the same level, one
+  index range each.
 
 It is plain numpy, so a foveated frame's three views cost the CPU little more than
 one: the renderer only uploads each (batch, level) group's rows and issues its draws.
@@ -27,9 +30,13 @@ class BatchLayout:
     """What planning needs to know about one batch.
 
     An instanced batch has one cull unit per instance and ``lod_pixels`` (decreasing
-    on-screen sizes below which each next coarser mesh is drawn); a clustered batch is
-    one instance whose cull units are its clusters, index ranges ``cluster_first`` +
-    ``cluster_count`` of its only mesh.
+    on-screen sizes below which each next coarser mesh is drawn). A clustered batch is
+    one instance whose cull units are its clusters: at level of detail l, cluster i is
+    the index range ``cluster_first[l, i]`` + ``cluster_count[l, i]`` of its only mesh
+    (one level may be given as 1-D arrays). Its levels beyond the first need
+    ``cluster_error`` (L, C), how far each strays from the full surface in world units,
+    the tolerated error on screen in ``error_pixels``, and ``cluster_boxes``, the
+    clusters' (2, C, 3) world minima and maxima, for their distance from the eye.
     """
 
     instances: int
@@ -37,6 +44,20 @@ class BatchLayout:
     lod_pixels: tuple[float, ...] = ()
     cluster_first: np.ndarray | None = None
     cluster_count: np.ndarray | None = None
+    cluster_error: np.ndarray | None = None
+    error_pixels: float = 1.0
+    cluster_boxes: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if not self.clustered:
+            return
+        first, count = np.atleast_2d(self.cluster_first), np.atleast_2d(self.cluster_count)
+        if first.shape != count.shape:
+            raise ValueError(f"cluster ranges differ in shape: {first.shape}, {count.shape}")
+        object.__setattr__(self, "cluster_first", first)
+        object.__setattr__(self, "cluster_count", count)
+        if len(first) > 1 and (self.cluster_error is None or self.cluster_boxes is None):
+            raise ValueError("clusters with levels of detail need their errors and boxes")
 
     @property
     def clustered(self) -> bool:
@@ -44,7 +65,11 @@ class BatchLayout:
 
     @property
     def units(self) -> int:
-        return len(self.cluster_first) if self.clustered else self.instances
+        return self.cluster_first.shape[1] if self.clustered else self.instances
+
+    @property
+    def cluster_levels(self) -> int:
+        return len(self.cluster_first) if self.clustered else 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,6 +127,8 @@ class DrawPlanner:
         self._instance_group = np.repeat(first_group[:-1], counts)
         unit_instance, cluster_units, cluster_batch = [], [], []
         cluster_first, cluster_end, batch_starts = [], [], []
+        cluster_error, cluster_lo, cluster_hi = [], [], []
+        levels = max((layout.cluster_levels for layout in self.layouts), default=0)
         unit = 0
         for b, layout in enumerate(self.layouts):
             start = self._first_instance[b]
@@ -109,8 +136,22 @@ class DrawPlanner:
                 units = np.arange(unit, unit + layout.units)
                 cluster_units.append(units)
                 cluster_batch.append(np.full(layout.units, b))
-                cluster_first.append(layout.cluster_first)
-                cluster_end.append(layout.cluster_first + layout.cluster_count)
+                # Levels a batch lacks repeat its coarsest, at an error never tolerated.
+                padding = [-1] * (levels - layout.cluster_levels)
+                cluster_first.append(
+                    layout.cluster_first[[*range(layout.cluster_levels), *padding]]
+                )
+                end = layout.cluster_first + layout.cluster_count
+                cluster_end.append(end[[*range(layout.cluster_levels), *padding]])
+                error = np.full((levels, layout.units), np.inf)
+                error[0] = 0.0
+                boxes = np.zeros((2, layout.units, 3))
+                if layout.cluster_levels > 1:
+                    error[: layout.cluster_levels] = layout.cluster_error / layout.error_pixels
+                    boxes = layout.cluster_boxes
+                cluster_error.append(error)
+                cluster_lo.append(boxes[0])
+                cluster_hi.append(boxes[1])
                 batch_starts.append(np.arange(layout.units) == 0)
                 unit_instance.append(np.full(layout.units, -1))
             else:
@@ -122,8 +163,14 @@ class DrawPlanner:
         self._instance_unit = self._unit_instance >= 0
         self._cluster_units = _joined(cluster_units)
         self._cluster_batch = _joined(cluster_batch)
-        self._cluster_first = _joined(cluster_first)
-        self._cluster_end = _joined(cluster_end)
+        self._cluster_first = _joined(cluster_first, axis=1)
+        self._cluster_end = _joined(cluster_end, axis=1)
+        # Per cluster and level: error / tolerated pixels, in world units (a level is fine
+        # where it times pixels_per_tangent is at most the cluster's distance).
+        self._cluster_error = _joined(cluster_error, axis=1)
+        self._cluster_has_levels = np.isfinite(self._cluster_error[1:]).any(axis=0)
+        self._cluster_lo = _joined(cluster_lo).reshape(-1, 3)
+        self._cluster_hi = _joined(cluster_hi).reshape(-1, 3)
         self._cluster_batch_start = _joined(batch_starts).astype(bool)
 
     @property
@@ -155,14 +202,15 @@ class DrawPlanner:
         groups, group_start, group_count = np.unique(group, return_index=True, return_counts=True)
 
         shown = visible[self._cluster_units]
-        batch_start = self._cluster_batch_start
-        continues = np.r_[False, shown[:-1]] & ~batch_start
-        continued = np.r_[shown[1:], False] & ~np.r_[batch_start[1:], True]
-        starts = np.flatnonzero(shown & ~continues)
-        ends = np.flatnonzero(shown & ~continued)
+        level = self._cluster_level(shown, eye, pixels_per_tangent)
+        # A run continues while the next cluster is shown, at the same level, in the batch.
+        joins = shown[:-1] & shown[1:] & (level[:-1] == level[1:]) & ~self._cluster_batch_start[1:]
+        starts = np.flatnonzero(shown & ~np.r_[False, joins])
+        ends = np.flatnonzero(shown & ~np.r_[joins, False])
         run_batch = self._cluster_batch[starts]
-        run_first = self._cluster_first[starts]
-        run_count = self._cluster_end[ends] - run_first
+        run_level = level[starts]
+        run_first = self._cluster_first[run_level, starts]
+        run_count = self._cluster_end[run_level, ends] - run_first
         clustered_drawn = np.unique(run_batch)
 
         # Both kinds of draws, merged in batch order (instanced groups are numbered so).
@@ -185,6 +233,22 @@ class DrawPlanner:
             triangles=triangles,
         )
 
+    def _cluster_level(
+        self, shown: np.ndarray, eye: np.ndarray, pixels_per_tangent: float
+    ) -> np.ndarray:
+        """Each cluster's level of detail: how many of its coarser levels' errors span at
+        most the tolerated pixels at the distance from ``eye`` to its box."""
+        level = np.zeros(len(shown), dtype=np.int64)
+        lod = np.flatnonzero(shown & self._cluster_has_levels)
+        if len(lod):
+            gap = np.maximum(self._cluster_lo[lod] - eye, eye - self._cluster_hi[lod])
+            distance = np.linalg.norm(np.maximum(gap, 0.0), axis=1)
+            fine_enough = self._cluster_error[1:, lod] * pixels_per_tangent <= distance
+            level[lod] = fine_enough.sum(axis=0)
+        return level
 
-def _joined(parts: list[np.ndarray]) -> np.ndarray:
-    return np.concatenate(parts) if parts else np.zeros(0, int)
+
+def _joined(parts: list[np.ndarray], axis: int = 0) -> np.ndarray:
+    if parts:
+        return np.concatenate(parts, axis=axis)
+    return np.zeros((1, 0) if axis else 0, int)

@@ -25,6 +25,7 @@ from foveate.geometry.transforms import EyePose, look_at
 from foveate.scene import primitives as prim
 from foveate.scene.model import (
     Batch,
+    Chunks,
     Environment,
     Material,
     Mesh,
@@ -1284,7 +1285,7 @@ def _walk(
 # ------------------------------------------------------------------------------- build
 
 
-def _terrain_mesh(terrain: Terrain) -> Mesh:
+def _terrain_mesh(terrain: Terrain) -> tuple[Mesh, Chunks]:
     """The heightfield on a grid that follows the river: 1 m across the banks, coarser beyond.
 
     It reaches ``_SKIRT`` metres past the map so that views along the river end in fogged
@@ -1300,7 +1301,7 @@ def _terrain_mesh(terrain: Terrain) -> Mesh:
     right = centre + band + (reach - centre - band) * outer[None, 1:]
     xs = np.hstack([left, middle, right])
     zs = np.broadcast_to(z[:, None], xs.shape)
-    return prim.heightfield(terrain.height_at, xs, zs, name="terrain")
+    return prim.chunked_heightfield(terrain.height_at, xs, zs, name="terrain")
 
 
 def _water_mesh(river: River) -> Mesh:
@@ -1445,16 +1446,18 @@ def build_canal_village(seed: int = 1) -> CanalVillage:
     river = terrain.river
     palette = _palette()
     build = _Builder(palette)
+    terrain_mesh, terrain_chunks = _terrain_mesh(terrain)
     # The ground only receives shadows: its slopes are gentler than the sun is high, so it
     # could not shadow itself, and leaving it out keeps the shadow pass cheap.
     build.add(
         [
             Batch(
-                _terrain_mesh(terrain),
+                terrain_mesh,
                 palette.grass.material,
                 np.eye(4),
                 casts_shadow=False,
                 name="terrain",
+                chunks=terrain_chunks,
             ),
             Batch(
                 _water_mesh(river),

@@ -125,6 +125,69 @@ class Material:
 
 
 @dataclass(frozen=True, eq=False)
+class Chunks:
+    """A single mesh split into chunks, the cull units, each with levels of detail.
+
+    ``levels[l]`` holds level l's triangles (indices into the mesh's vertices), chunk
+    after chunk: chunk i's are the ``count[l, i]`` indices from ``first[l, i]`` on. Level 0
+    is the mesh's own triangles. ``error[l, i]`` is how far, in metres, level l of chunk i
+    strays from the full surface (0 for level 0, never less at a coarser level);
+    ``bounds`` are the chunks' (2, C, 3) minima and maxima in mesh coordinates. The
+    renderer draws each chunk at the coarsest level whose error spans at most
+    ``error_pixels`` pixels of the view. See foveate.scene.chunked.
+    """
+
+    levels: tuple[np.ndarray, ...]
+    first: np.ndarray
+    count: np.ndarray
+    error: np.ndarray
+    bounds: np.ndarray
+    error_pixels: float = 1.0
+
+    def __post_init__(self) -> None:
+        levels = tuple(np.ascontiguousarray(level, dtype="u4").reshape(-1) for level in self.levels)
+        first = np.asarray(self.first, dtype=np.int64)
+        count = np.asarray(self.count, dtype=np.int64)
+        error = np.asarray(self.error, dtype=np.float64)
+        bounds = np.asarray(self.bounds, dtype=np.float64)
+        shape = (len(levels), first.shape[-1] if first.ndim == 2 else -1)
+        if not levels or first.shape != shape or count.shape != shape or error.shape != shape:
+            raise ValueError(
+                f"chunks: first, count and error must each be (levels, chunks) = {shape}, got "
+                f"{first.shape}, {count.shape}, {error.shape}"
+            )
+        if bounds.shape != (2, shape[1], 3):
+            raise ValueError(f"chunks: bounds must be (2, {shape[1]}, 3), got {bounds.shape}")
+        for level, indices in enumerate(levels):
+            ends = first[level] + count[level]
+            if np.any(count[level] % 3) or np.any(first[level] < 0) or ends.max() > indices.size:
+                raise ValueError(
+                    f"chunks: level {level}'s ranges must be whole triangles within its "
+                    f"{indices.size} indices"
+                )
+        if not np.all(np.isfinite(error)) or np.any(error < 0) or np.any(error[0] != 0):
+            raise ValueError("chunks: errors must be finite, non-negative and 0 at level 0")
+        if np.any(np.diff(error, axis=0) < 0):
+            raise ValueError("chunks: a coarser level's error must not be below a finer one's")
+        if not self.error_pixels > 0:
+            raise ValueError(f"chunks: error_pixels must be positive, got {self.error_pixels}")
+        for array in (*levels, first, count, error, bounds):
+            array.setflags(write=False)
+        for name, value in (
+            ("levels", levels),
+            ("first", first),
+            ("count", count),
+            ("error", error),
+            ("bounds", bounds),
+        ):
+            object.__setattr__(self, name, value)
+
+    @property
+    def chunk_count(self) -> int:
+        return self.first.shape[1]
+
+
+@dataclass(frozen=True, eq=False)
 class Batch:
     """One mesh and material drawn at each of K instance matrices (K, 4, 4), with tints (K, 4)."""
 
@@ -138,6 +201,9 @@ class Batch:
     # an instance's bounding box spans fewer than that many pixels of the view, so a
     # low-resolution layer also draws fewer triangles. Sizes must decrease.
     lods: tuple[tuple[Mesh, float], ...] = ()
+    # A single big mesh (terrain) split into chunks with levels of detail of their own;
+    # without them the renderer splits a single mesh into chunks of full detail.
+    chunks: Chunks | None = None
 
     def __post_init__(self) -> None:
         matrices = np.ascontiguousarray(self.matrices, dtype=np.float64)
@@ -166,6 +232,18 @@ class Batch:
             raise ValueError(
                 f"batch {self.name!r}: LOD sizes must be positive and decreasing, got {sizes}"
             )
+        if self.chunks is not None:
+            if len(matrices) != 1 or self.lods:
+                raise ValueError(
+                    f"batch {self.name!r}: a chunked mesh is one instance with no other LODs"
+                )
+            if self.chunks.levels[0].size != self.mesh.indices.size or max(
+                int(level.max()) for level in self.chunks.levels
+            ) >= len(self.mesh.positions):
+                raise ValueError(
+                    f"batch {self.name!r}: chunk level 0 must be the mesh's triangles and "
+                    f"every level must index its {len(self.mesh.positions)} vertices"
+                )
         box_min, box_max = transform_aabbs(*self.mesh.bounds, matrices)
         box_min.setflags(write=False)
         box_max.setflags(write=False)

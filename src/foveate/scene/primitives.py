@@ -16,7 +16,8 @@ from collections.abc import Callable, Iterable, Sequence
 import numpy as np
 
 from foveate.geometry.rotation import quat_from_axis_angle, quat_to_matrix
-from foveate.scene.model import Mesh
+from foveate.scene.chunked import grid_chunks
+from foveate.scene.model import Chunks, Mesh
 
 HeightFunction = Callable[[np.ndarray, np.ndarray], np.ndarray]
 MeshPart = Mesh | tuple[Mesh, np.ndarray]
@@ -162,9 +163,38 @@ def heightfield(
     columns along +x. The grid may be warped (e.g. denser near a river) as long as it stays
     a grid. UVs are the (x, z) coordinates in metres.
     """
+    return _grid(*_heightfield_points(height, xs, zs), name=name)
+
+
+def chunked_heightfield(
+    height: HeightFunction,
+    xs: np.ndarray,
+    zs: np.ndarray,
+    name: str = "heightfield",
+    *,
+    chunk_cells: int = 11,
+    levels: int = 3,
+    error_pixels: float = 1.0,
+) -> tuple[Mesh, Chunks]:
+    """:func:`heightfield`, with its triangles in chunks that have levels of detail.
+
+    The mesh has the same triangles, ordered chunk after chunk; see
+    :func:`foveate.scene.chunked.grid_chunks` for the chunks and their arguments.
+    """
+    points, uvs = _heightfield_points(height, xs, zs)
+    full = _grid(points, uvs, name=name)
+    if len(full.positions) != points.shape[0] * points.shape[1]:
+        raise ValueError(f"heightfield {name!r} has degenerate cells: it cannot be chunked")
+    indices, chunks = grid_chunks(points, chunk_cells, levels, error_pixels)
+    return Mesh(full.positions, full.normals, indices, full.uvs, name=name), chunks
+
+
+def _heightfield_points(
+    height: HeightFunction, xs: np.ndarray, zs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     xs, zs = np.asarray(xs, dtype=np.float64), np.asarray(zs, dtype=np.float64)
     points = np.stack([xs, height(xs, zs), zs], axis=-1).transpose(1, 0, 2)
-    return _grid(points, points[..., [0, 2]], name=name)
+    return points, points[..., [0, 2]]
 
 
 def lathe(strips: Sequence[np.ndarray], sides: int, name: str = "lathe") -> Mesh:
