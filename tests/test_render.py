@@ -219,3 +219,24 @@ def test_a_terrain_with_levels_of_detail_cannot_be_dynamic(gl, village):
     terrain = next(i for i, b in enumerate(village.scene.batches) if b.name == "terrain")
     with pytest.raises(ValueError, match="chunked levels of detail: it cannot be dynamic"):
         SceneRenderer(gl, village.scene, "low", dynamic_batches=(terrain,))
+
+
+def test_a_chunked_shadow_caster_casts_the_shadow_of_its_full_mesh_only(gl):
+    from dataclasses import replace
+
+    from foveate.scene import primitives as prim
+    from foveate.scene.model import Batch, Material, Scene
+
+    xs, zs = np.meshgrid(np.linspace(-20, 20, 45), np.linspace(-20, 20, 45))
+    mesh, chunks = prim.chunked_heightfield(lambda x, z: 2.0 * np.sin(x) * np.cos(z), xs, zs)
+    assert len(chunks.levels) > 1
+    ground = Batch(mesh, Material(), np.eye(4), chunks=chunks, name="ground")
+    maps = []
+    for batch in (ground, replace(ground, chunks=None)):
+        renderer = SceneRenderer(gl, Scene((batch,)), "low")
+        renderer.prepare_frame(0.0)
+        maps.append(np.frombuffer(renderer.shadow_map.read(), dtype="f4"))
+        renderer.release()
+    # The same triangles, in another order: the same nearest depths. The coarser levels,
+    # which stray up to a few decimetres from the surface, would change them.
+    assert np.array_equal(maps[0], maps[1])

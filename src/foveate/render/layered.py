@@ -171,9 +171,10 @@ class LayeredRenderer:
                 target = self._target((eye, index), layer.render_size)
             jobs.append(self._layer_job(plan, pose, eye, index, target, frame))
         # Every layer's geometry first, outermost (the most work) first, then the lighting:
-        # a layer's geometry pass never waits for another layer's lighting, so the CPU
-        # work of submitting the inner layers' geometry overlaps the rasterisation of the
-        # outermost one's.
+        # a layer's geometry pass never waits for another layer's lighting, so on a GPU the
+        # CPU work of submitting the inner layers' geometry overlaps the rasterisation of
+        # the outermost one's. (llvmpipe rasterises each target's scene synchronously when
+        # it is flushed: there the order changes nothing.)
         stats = {}
         for job in reversed(jobs):
             stats[job.index] = self.renderer.draw_geometry(job.gbuffer, job.geometry, queries)
