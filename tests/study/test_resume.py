@@ -14,7 +14,9 @@ from foveate.study.directory import default_directory
 from foveate.study.store import StudyStore
 from foveate.telemetry import column, read_frames
 
-FRAMES = 81  # 8 s at 10 Hz: a few seconds of wall time a ride on llvmpipe
+# 16 s at 10 Hz: about 2 s of wall time a ride at 160x128 on llvmpipe, so a kill just
+# after the second ride's first flush (half a second in) lands well inside it.
+FRAMES = 161
 
 
 def _foveate(*args: str) -> list[str]:
@@ -42,7 +44,7 @@ def _running_ride(database: Path, slot: int) -> str | None:
 
 
 def test_sigkill_mid_ride_then_resume(write_plan) -> None:
-    path = write_plan(participants=1, configs=("thesis-1", "thesis-2"), duration_s=8.0)
+    path = write_plan(participants=1, configs=("thesis-1", "thesis-2"), duration_s=16.0)
     directory = default_directory(load_plan(path), dry_run=True)
     database = directory / "study.sqlite"
     command = _foveate("study", "run", str(path), "--participant", "P01", "--dry-run")
@@ -54,8 +56,8 @@ def test_sigkill_mid_ride_then_resume(write_plan) -> None:
             assert proc.poll() is None, proc.stderr.read().decode()
             assert time.monotonic() < deadline, "the second ride never started"
             ride_dir = _running_ride(database, 1)
-            time.sleep(0.05)
-        time.sleep(0.6)  # into the second ride, past its first flushes
+            time.sleep(0.02)
+        # Into the second ride, past its first flush: kill it now, whatever the speed.
         assert proc.poll() is None, "the ride ended before it could be killed"
         killed_at = time.time()
         proc.send_signal(signal.SIGKILL)
