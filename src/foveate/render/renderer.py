@@ -744,9 +744,11 @@ class SceneRenderer:
     def _instance_sizes(batches: Sequence[Batch]) -> tuple[np.ndarray, np.ndarray]:
         """Instance bounding-box centres (for the nearest-first order) and diagonals (for
         the level of detail), batch after batch."""
-        lo = np.concatenate([b.world_bounds[0] for b in batches])
-        hi = np.concatenate([b.world_bounds[1] for b in batches])
-        return 0.5 * (lo + hi), np.linalg.norm(hi - lo, axis=1)
+        centre, half = box_centres_and_halves(
+            np.concatenate([b.world_bounds[0] for b in batches]),
+            np.concatenate([b.world_bounds[1] for b in batches]),
+        )
+        return centre.T, 2.0 * np.linalg.norm(half, axis=0)
 
     def _set_view_uniforms(
         self, view: View, view_proj: np.ndarray, gl_viewport: tuple[int, int, int, int]
